@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(granlab VERSION 0.1.0 LANGUAGES C CXX)
+
+# granlab: a multi-sphere DEM engine and virtual soil laboratory.
+# Layers (each a static library; dependencies point down only):
+#   granlab_clumps  <- granlab_engine <- granlab_analysis <- granlab_protocols <- granlab (CLI)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(GRANLAB_NATIVE "Tune for this machine's processor (-march=native)" OFF)
+option(GRANLAB_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(GRANLAB_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unknown-pragmas)
+if(GRANLAB_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+add_library(granlab_clumps STATIC clumps/clump_template.cpp)
+target_include_directories(granlab_clumps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
+
+add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp)
+target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
+
+add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp)
+target_link_libraries(granlab_analysis PUBLIC granlab_engine)
+
+add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
+                                     protocols/specimen.cpp protocols/simulate.cpp)
+target_link_libraries(granlab_protocols PUBLIC granlab_analysis nlohmann_json::nlohmann_json)
+target_compile_definitions(granlab_protocols PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
+
+add_executable(granlab protocols/main.cpp)
+target_link_libraries(granlab PRIVATE granlab_protocols CLI11::CLI11)
+
+if(GRANLAB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRANLAB_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

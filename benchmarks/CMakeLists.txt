@@ -1,0 +1,2 @@
+add_executable(bench_engine bench_engine.cpp)
+target_link_libraries(bench_engine PRIVATE granlab_protocols)

@@ -1,0 +1,635 @@
+#include "world.hpp"
+
+#include "parallel.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace granlab {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Per-block energy increments of the integration pass.
+struct IntegrationWork {
+  double damping = 0, gravity = 0;
+  bool finite = true;
+  IntegrationWork& operator+=(const IntegrationWork& o) {
+    damping += o.damping;
+    gravity += o.gravity;
+    finite = finite && o.finite;
+    return *this;
+  }
+};
+
+// Rotation of a body-frame angular momentum and the orientation about principal axis k
+// by the angle the free rotor turns in time h (one factor of the symplectic splitting of
+// Dullweber, Leimkuhler & McLachlan 1997).
+inline void rotate_about_axis(int k, double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
+  const double theta = h * l_body[k] * inv_inertia[k];
+  const double c = std::cos(theta), s = std::sin(theta);
+  const int i = (k + 1) % 3, j = (k + 2) % 3;
+  // the body turns by +theta about e_k, so its momentum seen from the body turns by -theta
+  const double li = l_body[i], lj = l_body[j];
+  l_body[i] = c * li + s * lj;
+  l_body[j] = -s * li + c * lj;
+  const double ch = std::cos(0.5 * theta), sh = std::sin(0.5 * theta);
+  Quat r(ch, 0, 0, 0);
+  r.vec()[k] = sh;
+  q = q * r;
+}
+
+}  // namespace
+
+int World::add_material(const Material& m) {
+  if (finalized_) throw std::logic_error("add_material after finalize");
+  materials.push_back(m);
+  return static_cast<int>(materials.size()) - 1;
+}
+
+int World::add_template(const ClumpTemplate& t) {
+  if (finalized_) throw std::logic_error("add_template after finalize");
+  templates.push_back(t);
+  return static_cast<int>(templates.size()) - 1;
+}
+
+int World::add_body(int tmpl, int material, const Vec3& x, const Quat& q, const Vec3& v,
+                    const Vec3& w) {
+  if (finalized_) throw std::logic_error("add_body after finalize");
+  if (tmpl < 0 || tmpl >= static_cast<int>(templates.size()))
+    throw std::invalid_argument("add_body: no such template");
+  if (material < 0 || material >= static_cast<int>(materials.size()))
+    throw std::invalid_argument("add_body: no such material");
+  if (body_count() >= (1 << 24)) throw std::invalid_argument("add_body: too many bodies");
+  const ClumpTemplate& t = templates[tmpl];
+  const double rho = materials[material].density;
+  const Quat qn = q.normalized();
+  position.push_back(x);
+  orientation.push_back(qn);
+  velocity.push_back(v);
+  ang_velocity.push_back(w);
+  const Vec3 inertia_b = rho * t.inertia_per_density;
+  const Eigen::Matrix3d r = qn.toRotationMatrix();
+  ang_momentum.push_back(r * inertia_b.cwiseProduct(r.transpose() * w));
+  force.push_back(Vec3::Zero());
+  torque.push_back(Vec3::Zero());
+  mass.push_back(rho * t.volume);
+  inertia.push_back(inertia_b);
+  body_template.push_back(tmpl);
+  body_material.push_back(material);
+  first_sub.push_back(static_cast<uint32_t>(sub_position.size()));
+  rotation_accum.push_back(Vec3::Zero());
+  friction_dissipated.push_back(0);
+  contact_count.push_back(0);
+  double reach = 0;
+  for (const SubSphere& s : t.spheres) {
+    sub_offset.push_back(s.center);
+    sub_radius.push_back(s.radius);
+    sub_body.push_back(static_cast<uint32_t>(position.size() - 1));
+    sub_position.push_back(x + qn * s.center);
+    reach = std::max(reach, s.center.norm());
+  }
+  body_reach_.push_back(reach);
+  return body_count() - 1;
+}
+
+int World::add_wall(const Wall& w) {
+  if (finalized_) throw std::logic_error("add_wall after finalize");
+  if (w.axis < 0 || w.axis > 2 || (w.side != 0 && w.side != 1))
+    throw std::invalid_argument("add_wall: axis must be 0..2 and side 0 or 1");
+  if (w.material < 0 || w.material >= static_cast<int>(materials.size()))
+    throw std::invalid_argument("add_wall: no such material");
+  if (walls.size() >= 255) throw std::invalid_argument("add_wall: too many walls");
+  walls.push_back(w);
+  return static_cast<int>(walls.size()) - 1;
+}
+
+void World::finalize() {
+  if (materials.empty()) throw std::invalid_argument("the world has no material");
+  const size_t nm = materials.size();
+  // pairs that can meet: a body material with a body or wall material
+  std::vector<char> on_body(nm, 0), on_wall(nm, 0);
+  for (int m : body_material) on_body[m] = 1;
+  for (const Wall& w : walls) on_wall[w.material] = 1;
+  pair_params.assign(nm * nm, ContactParams{});
+  for (size_t a = 0; a < nm; ++a)
+    for (size_t b = 0; b < nm; ++b) {
+      const bool meet = (on_body[a] && (on_body[b] || on_wall[b])) || (on_body[b] && on_wall[a]);
+      if (meet) pair_params[a * nm + b] = granlab::pair_params(materials[a], materials[b]);
+    }
+  if (settings.skin <= 0) {
+    double rmin = 1e300;
+    for (double r : sub_radius) rmin = std::min(rmin, r);
+    settings.skin = sub_radius.empty() ? 1e-3 : 0.2 * rmin;
+  }
+  if (!(settings.dt > 0)) throw std::invalid_argument("the time step must be positive");
+  wall_force.assign(walls.size(), Vec3::Zero());
+  finalized_ = true;
+  update_sub_positions();
+  rebuild_neighbours();
+}
+
+double World::critical_time_step(double fraction) const {
+  double kmax = 0, rmin = 1e300;
+  for (double r : sub_radius) rmin = std::min(rmin, r);
+  std::vector<char> on_body(materials.size(), 0), on_wall(materials.size(), 0);
+  for (int m : body_material) on_body[m] = 1;
+  for (const Wall& w : walls) on_wall[w.material] = 1;
+  for (size_t a = 0; a < materials.size(); ++a)
+    for (size_t b = 0; b < materials.size(); ++b) {
+      if (!on_body[a] || !(on_body[b] || on_wall[b])) continue;
+      const ContactParams p = granlab::pair_params(materials[a], materials[b]);
+      if (p.model == ContactModel::linear) {
+        kmax = std::max({kmax, p.kn, p.ks});
+      } else {
+        const double a_c = std::sqrt(0.5 * rmin * 0.01 * rmin);
+        kmax = std::max({kmax, 2 * p.e_star * a_c, 8 * p.g_star * a_c});
+      }
+    }
+  if (!(kmax > 0) || mass.empty()) throw std::invalid_argument("critical_time_step: empty world");
+  double dt = 1e300;
+  for (int i = 0; i < body_count(); ++i) {
+    dt = std::min(dt, std::sqrt(mass[i] / kmax));
+    const ClumpTemplate& t = templates[body_template[i]];
+    if (!t.is_sphere()) {
+      double lever = 0;
+      for (const SubSphere& s : t.spheres) lever = std::max(lever, s.center.norm() + s.radius);
+      dt = std::min(dt, std::sqrt(inertia[i].minCoeff() / (kmax * lever * lever)));
+    }
+  }
+  return fraction * dt;
+}
+
+void World::update_sub_positions() {
+  const int n = body_count();
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const uint32_t s0 = first_sub[i];
+    const uint32_t s1 = i + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
+    for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + orientation[i] * sub_offset[s];
+  }
+}
+
+bool World::needs_rebuild() const {
+  if (settings.rebuild_every_step) return true;
+  const int n = body_count();
+  double dmax = 0;
+#pragma omp parallel for schedule(static) reduction(max : dmax)
+  for (int i = 0; i < n; ++i) {
+    const double d = (position[i] - ref_position_[i]).norm() + body_reach_[i] * turn_since_rebuild_[i];
+    dmax = std::max(dmax, d);
+  }
+  double wmax = 0;
+  for (size_t w = 0; w < walls.size(); ++w) wmax = std::max(wmax, std::abs(walls[w].position - wall_ref_[w]));
+  return 2 * dmax > settings.skin || dmax + wmax > settings.skin;
+}
+
+void World::rebuild_neighbours() {
+  const int n = body_count();
+  const double skin = settings.skin;
+  ++rebuild_count;
+
+  // 1. cell grid over the bounding spheres of the bodies
+  double rmax = 0;
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (int i = 0; i < n; ++i) {
+    rmax = std::max(rmax, templates[body_template[i]].bounding_radius);
+    lo = lo.cwiseMin(position[i]);
+    hi = hi.cwiseMax(position[i]);
+  }
+  if (n == 0) lo = hi = Vec3::Zero();
+  double cell = 2 * rmax + skin;
+  std::array<long, 3> dims{};
+  for (;;) {
+    long total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = std::max(1L, static_cast<long>((hi[k] - lo[k]) / cell) + 1);
+      total *= dims[k];
+    }
+    if (total <= 8L * n + 64) break;
+    cell *= 1.5;
+  }
+  auto cell_of = [&](const Vec3& x) {
+    std::array<long, 3> c{};
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<long>((x[k] - lo[k]) / cell), 0L, dims[k] - 1);
+    return c;
+  };
+  const long ncells = dims[0] * dims[1] * dims[2];
+  std::vector<uint32_t> cell_start(ncells + 1, 0), cell_bodies(n);
+  std::vector<long> body_cell(n);
+  for (int i = 0; i < n; ++i) {
+    const auto c = cell_of(position[i]);
+    body_cell[i] = c[0] + dims[0] * (c[1] + dims[1] * c[2]);
+    ++cell_start[body_cell[i] + 1];
+  }
+  for (long c = 0; c < ncells; ++c) cell_start[c + 1] += cell_start[c];
+  {
+    std::vector<uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (int i = 0; i < n; ++i) cell_bodies[fill[body_cell[i]]++] = i;
+  }
+
+  // 2. candidate sub-sphere pairs and sub-sphere/wall pairs, in key order
+  int nthreads = 1;
+#ifdef _OPENMP
+  nthreads = omp_get_max_threads();
+#endif
+  std::vector<std::vector<uint64_t>> pair_keys(nthreads), wall_keys(nthreads);
+  const uint32_t nsub = static_cast<uint32_t>(sub_position.size());
+#pragma omp parallel num_threads(nthreads)
+  {
+    int tid = 0;
+#ifdef _OPENMP
+    tid = omp_get_thread_num();
+#endif
+    std::vector<uint64_t>& pk = pair_keys[tid];
+    std::vector<uint64_t>& wk = wall_keys[tid];
+    std::vector<uint64_t> local;
+    // schedule(static): thread t gets the t-th contiguous block of bodies, so joining
+    // the thread buffers in thread order gives the keys sorted for any thread count
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      local.clear();
+      const double ri = templates[body_template[i]].bounding_radius;
+      const auto c = cell_of(position[i]);
+      const uint32_t si0 = first_sub[i];
+      const uint32_t si1 = i + 1 < n ? first_sub[i + 1] : nsub;
+      for (long dz = -1; dz <= 1; ++dz)
+        for (long dy = -1; dy <= 1; ++dy)
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long cx = c[0] + dx, cy = c[1] + dy, cz = c[2] + dz;
+            if (cx < 0 || cy < 0 || cz < 0 || cx >= dims[0] || cy >= dims[1] || cz >= dims[2]) continue;
+            const long cc = cx + dims[0] * (cy + dims[1] * cz);
+            for (uint32_t k = cell_start[cc]; k < cell_start[cc + 1]; ++k) {
+              const uint32_t j = cell_bodies[k];
+              if (static_cast<int>(j) <= i) continue;
+              const double rj = templates[body_template[j]].bounding_radius;
+              const double reach = ri + rj + skin;
+              if ((position[j] - position[i]).squaredNorm() >= reach * reach) continue;
+              const uint32_t sj0 = first_sub[j];
+              const uint32_t sj1 = static_cast<int>(j) + 1 < n ? first_sub[j + 1] : nsub;
+              for (uint32_t a = si0; a < si1; ++a)
+                for (uint32_t b = sj0; b < sj1; ++b) {
+                  const double r = sub_radius[a] + sub_radius[b] + skin;
+                  if ((sub_position[b] - sub_position[a]).squaredNorm() < r * r)
+                    local.push_back((static_cast<uint64_t>(a) << 32) | b);
+                }
+            }
+          }
+      std::sort(local.begin(), local.end());
+      pk.insert(pk.end(), local.begin(), local.end());
+      for (uint32_t a = si0; a < si1; ++a)
+        for (size_t w = 0; w < walls.size(); ++w) {
+          const Wall& wl = walls[w];
+          const double d = (sub_position[a][wl.axis] - wl.position) * wl.normal_sign();
+          if (d < sub_radius[a] + skin) wk.push_back((static_cast<uint64_t>(a) << 8) | w);
+        }
+    }
+  }
+
+  // 3. new records, with the history of the pairs that were candidates before
+  auto rebuild_list = [&](std::vector<Contact>& list, const std::vector<std::vector<uint64_t>>& keys,
+                          bool wall) {
+    size_t total = 0;
+    for (const auto& k : keys) total += k.size();
+    std::vector<Contact> fresh(total);
+    size_t at = 0;
+    for (const auto& k : keys)
+      for (uint64_t key : k) fresh[at++].key = key;
+    const std::vector<Contact>& old = list;
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < total; ++c) {
+      Contact& r = fresh[c];
+      r.sub_a = wall ? static_cast<uint32_t>(r.key >> 8) : static_cast<uint32_t>(r.key >> 32);
+      r.sub_b = wall ? static_cast<uint32_t>(r.key & 0xff) : static_cast<uint32_t>(r.key & 0xffffffffu);
+      const int ma = body_material[sub_body[r.sub_a]];
+      const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
+      r.params = static_cast<uint32_t>(ma * materials.size() + mb);
+      r.touching = 0;
+      r.spring = r.force = r.point = Vec3::Zero();
+      r.overlap = 0;
+      r.friction_work = r.damping_work = 0;
+      auto it = std::lower_bound(old.begin(), old.end(), r.key,
+                                 [](const Contact& x, uint64_t key) { return x.key < key; });
+      if (it != old.end() && it->key == r.key) r = *it;
+    }
+    list.swap(fresh);
+  };
+  rebuild_list(contacts, pair_keys, false);
+  rebuild_list(wall_contacts, wall_keys, true);
+
+  // 4. body -> contacts index, in key order for a fixed summation order
+  body_contact_start_.assign(n + 1, 0);
+  for (const Contact& c : contacts) {
+    ++body_contact_start_[sub_body[c.sub_a] + 1];
+    ++body_contact_start_[sub_body[c.sub_b] + 1];
+  }
+  for (int i = 0; i < n; ++i) body_contact_start_[i + 1] += body_contact_start_[i];
+  body_contact_entry_.resize(body_contact_start_[n]);
+  {
+    std::vector<uint32_t> fill(body_contact_start_.begin(), body_contact_start_.end() - 1);
+    for (uint32_t c = 0; c < contacts.size(); ++c) {
+      body_contact_entry_[fill[sub_body[contacts[c].sub_a]]++] = c << 1;
+      body_contact_entry_[fill[sub_body[contacts[c].sub_b]]++] = (c << 1) | 1u;
+    }
+  }
+  body_wall_start_.assign(n + 1, 0);
+  for (const Contact& c : wall_contacts) ++body_wall_start_[sub_body[c.sub_a] + 1];
+  for (int i = 0; i < n; ++i) body_wall_start_[i + 1] += body_wall_start_[i];
+
+  ref_position_ = position;
+  turn_since_rebuild_.assign(n, 0.0);
+  wall_ref_.resize(walls.size());
+  for (size_t w = 0; w < walls.size(); ++w) wall_ref_[w] = walls[w].position;
+}
+
+void World::compute_contact_forces() {
+  const double dt = settings.dt;
+  const size_t np = contacts.size();
+  double worst = 0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+  for (size_t k = 0; k < np; ++k) {
+    Contact& c = contacts[k];
+    const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
+    const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+    const double dist2 = d.squaredNorm();
+    const double sum = ra + rb;
+    if (dist2 >= sum * sum) {
+      c.touching = 0;
+      c.spring = c.force = Vec3::Zero();
+      c.overlap = sum - std::sqrt(dist2);
+      c.friction_work = c.damping_work = 0;
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    ContactGeometry g;
+    g.normal = d / dist;
+    g.overlap = sum - dist;
+    c.point = sub_position[c.sub_a] + g.normal * (ra - 0.5 * g.overlap);
+    const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+    const Vec3 va = velocity[ba] + ang_velocity[ba].cross(c.point - position[ba]);
+    const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(c.point - position[bb]);
+    g.rel_velocity = vb - va;
+    g.eff_mass = effective_mass(mass[ba], mass[bb]);
+    g.eff_radius = ra * rb / sum;
+    const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
+    c.touching = 1;
+    c.force = out.force;
+    c.overlap = g.overlap;
+    c.friction_work = static_cast<float>(out.friction_work);
+    c.damping_work = static_cast<float>(out.damping_work);
+    worst = std::max(worst, g.overlap / std::min(ra, rb));
+  }
+
+  const size_t nw = wall_contacts.size();
+#pragma omp parallel for schedule(static) reduction(max : worst)
+  for (size_t k = 0; k < nw; ++k) {
+    Contact& c = wall_contacts[k];
+    const Wall& w = walls[c.sub_b];
+    const double r = sub_radius[c.sub_a];
+    const Vec3& p = sub_position[c.sub_a];
+    const double dist = (p[w.axis] - w.position) * w.normal_sign();
+    if (dist >= r) {
+      c.touching = 0;
+      c.spring = c.force = Vec3::Zero();
+      c.overlap = r - dist;
+      c.friction_work = c.damping_work = 0;
+      continue;
+    }
+    ContactGeometry g;
+    g.normal = Vec3::Zero();
+    g.normal[w.axis] = w.normal_sign();  // from the wall (A) into the particle (B)
+    g.overlap = r - dist;
+    c.point = p - g.normal * (r - 0.5 * g.overlap);
+    const uint32_t b = sub_body[c.sub_a];
+    Vec3 vw = Vec3::Zero();
+    vw[w.axis] = w.velocity;
+    g.rel_velocity = velocity[b] + ang_velocity[b].cross(c.point - position[b]) - vw;
+    g.eff_mass = mass[b];
+    g.eff_radius = r;
+    const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
+    c.touching = 1;
+    c.force = out.force;  // on the particle
+    c.overlap = g.overlap;
+    c.friction_work = static_cast<float>(out.friction_work);
+    c.damping_work = static_cast<float>(out.damping_work);
+    worst = std::max(worst, g.overlap / r);
+  }
+  max_overlap_ratio_seen_ = worst;
+
+  // forces on the walls and the work of the walls: serial, in key order
+  std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
+  for (const Contact& c : wall_contacts) {
+    if (!c.touching) continue;
+    const Wall& w = walls[c.sub_b];
+    wall_force[c.sub_b] -= c.force;
+    energy.wall_work += c.force[w.axis] * w.velocity * dt;
+  }
+}
+
+void World::sum_onto_bodies() {
+  const int n = body_count();
+  std::vector<double> damping_part((n + kReductionBlock - 1) / kReductionBlock, 0.0);
+  for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
+    double dwork = 0;
+    for (size_t i = begin; i < end; ++i) {
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      double fric = 0;
+      int touching = 0;
+      for (uint32_t e = body_contact_start_[i]; e < body_contact_start_[i + 1]; ++e) {
+        const uint32_t entry = body_contact_entry_[e];
+        const Contact& c = contacts[entry >> 1];
+        if (!c.touching) continue;
+        const Vec3 fc = (entry & 1u) ? c.force : Vec3(-c.force);
+        f += fc;
+        t += (c.point - position[i]).cross(fc);
+        fric += 0.5 * c.friction_work;
+        dwork += 0.5 * c.damping_work;
+        ++touching;
+      }
+      for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
+        const Contact& c = wall_contacts[k];
+        if (!c.touching) continue;
+        f += c.force;
+        t += (c.point - position[i]).cross(c.force);
+        fric += c.friction_work;
+        dwork += c.damping_work;
+        ++touching;
+      }
+      force[i] = f;
+      torque[i] = t;
+      friction_dissipated[i] += fric;
+      contact_count[i] = touching;
+    }
+    damping_part[block] = dwork;
+  });
+  double fric_total = 0;
+  // the friction total is the sum of the per-contact terms, in contact order
+  for (const Contact& c : contacts) fric_total += c.touching ? c.friction_work : 0.0f;
+  for (const Contact& c : wall_contacts) fric_total += c.touching ? c.friction_work : 0.0f;
+  energy.friction += fric_total;
+  energy.contact_damping += ordered_sum(damping_part, 0.0);
+}
+
+void World::integrate() {
+  const int n = body_count();
+  const double dt = settings.dt;
+  const Vec3 g = settings.gravity;
+  const GlobalDamping model = settings.damping;
+  const double alpha = settings.damping_coefficient;
+  std::vector<IntegrationWork> part((n + kReductionBlock - 1) / kReductionBlock);
+  for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
+    IntegrationWork work;
+    for (size_t i = begin; i < end; ++i) {
+      const double m = mass[i];
+      const Vec3 v_old = velocity[i];
+      const Vec3 w_old = ang_velocity[i];
+      Vec3 f = force[i] + m * g;
+      Vec3 t = torque[i];
+      Vec3 f_damp = Vec3::Zero(), t_damp = Vec3::Zero();
+      if (model == GlobalDamping::local) {
+        for (int k = 0; k < 3; ++k) {
+          f_damp[k] = -alpha * std::abs(f[k]) * (v_old[k] > 0 ? 1.0 : (v_old[k] < 0 ? -1.0 : 0.0));
+          t_damp[k] = -alpha * std::abs(t[k]) * (w_old[k] > 0 ? 1.0 : (w_old[k] < 0 ? -1.0 : 0.0));
+        }
+      } else if (model == GlobalDamping::viscous) {
+        f_damp = -alpha * m * v_old;
+        t_damp = -alpha * ang_momentum[i];
+      }
+      const Vec3 v_new = v_old + (dt / m) * (f + f_damp);
+      velocity[i] = v_new;
+      position[i] += dt * v_new;
+      work.gravity += m * g.dot(0.5 * (v_old + v_new)) * dt;
+
+      const Vec3 l_new = ang_momentum[i] + dt * (t + t_damp);
+      ang_momentum[i] = l_new;
+      const Vec3 inv_i = inertia[i].cwiseInverse();
+      Quat q = orientation[i];
+      Vec3 w_new;
+      if (inertia[i][0] == inertia[i][1] && inertia[i][1] == inertia[i][2]) {
+        // sphere (isotropic inertia): omega is parallel to L, one exact rotation
+        w_new = l_new * inv_i[0];
+        const double angle = w_new.norm() * dt;
+        if (angle > 0) q = Quat(Eigen::AngleAxisd(angle, w_new / w_new.norm())) * q;
+      } else {
+        // free rigid-body rotation by the symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2)
+        Vec3 lb = q.conjugate() * l_new;
+        rotate_about_axis(0, 0.5 * dt, inv_i, lb, q);
+        rotate_about_axis(1, 0.5 * dt, inv_i, lb, q);
+        rotate_about_axis(2, dt, inv_i, lb, q);
+        rotate_about_axis(1, 0.5 * dt, inv_i, lb, q);
+        rotate_about_axis(0, 0.5 * dt, inv_i, lb, q);
+        w_new = q * lb.cwiseProduct(inv_i);
+      }
+      q.normalize();
+      orientation[i] = q;
+      ang_velocity[i] = w_new;
+      work.damping -= (f_damp.dot(0.5 * (v_old + v_new)) + t_damp.dot(0.5 * (w_old + w_new))) * dt;
+      rotation_accum[i] += w_new * dt;
+      turn_since_rebuild_[i] += w_new.norm() * dt;
+      work.finite = work.finite && position[i].allFinite() && v_new.allFinite() && w_new.allFinite();
+
+      const uint32_t s0 = first_sub[i];
+      const uint32_t s1 = static_cast<int>(i) + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
+      for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + q * sub_offset[s];
+    }
+    part[block] = work;
+  });
+  const IntegrationWork total = ordered_sum(part, IntegrationWork{});
+  energy.global_damping += total.damping;
+  energy.gravity_work += total.gravity;
+  for (Wall& w : walls) w.position += w.velocity * dt;
+  if (!total.finite) {
+    for (int i = 0; i < n; ++i)
+      if (!position[i].allFinite() || !velocity[i].allFinite() || !ang_velocity[i].allFinite()) {
+        std::ostringstream msg;
+        msg << "body " << i << " has a non-finite state at step " << step_count
+            << " (t = " << time << " s): the time step is too large for the stiffness, or a"
+            << " parameter is NaN";
+        throw InstabilityError(msg.str());
+      }
+  }
+}
+
+void World::check_health() const {
+  if (max_overlap_ratio_seen_ <= settings.max_overlap_ratio) return;
+  std::ostringstream msg;
+  msg.precision(3);
+  auto report = [&](const std::vector<Contact>& list, bool wall) {
+    for (const Contact& c : list) {
+      const double r = wall ? sub_radius[c.sub_a] : std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]);
+      if (c.touching && c.overlap / r > settings.max_overlap_ratio) {
+        msg << "overlap of " << c.overlap / r << " radii between body " << sub_body[c.sub_a]
+            << (wall ? " and wall " : " and body ")
+            << (wall ? c.sub_b : sub_body[c.sub_b]) << " at step " << step_count
+            << " (limit " << settings.max_overlap_ratio
+            << "): the contacts are too soft for the load (raise the stiffness or lower the"
+            << " loading rate) or the time step too large";
+        return true;
+      }
+    }
+    return false;
+  };
+  if (!report(contacts, false)) report(wall_contacts, true);
+  throw InstabilityError(msg.str());
+}
+
+void World::step() {
+  if (!finalized_) throw std::logic_error("World::step before finalize");
+  auto t0 = Clock::now();
+  if (needs_rebuild()) rebuild_neighbours();
+  timers.neighbours += seconds_since(t0);
+
+  t0 = Clock::now();
+  compute_contact_forces();
+  timers.forces += seconds_since(t0);
+  check_health();
+
+  t0 = Clock::now();
+  sum_onto_bodies();
+  timers.gather += seconds_since(t0);
+
+  t0 = Clock::now();
+  integrate();
+  timers.integrate += seconds_since(t0);
+  time += settings.dt;
+  ++step_count;
+}
+
+void World::update_energy_state() {
+  double kt = 0, kr = 0, el = 0;
+  for (int i = 0; i < body_count(); ++i) {
+    kt += 0.5 * mass[i] * velocity[i].squaredNorm();
+    kr += 0.5 * ang_velocity[i].dot(ang_momentum[i]);
+  }
+  auto elastic = [&](const Contact& c, double eff_radius) {
+    if (!c.touching) return 0.0;
+    const ContactParams& p = pair_params[c.params];
+    if (p.model == ContactModel::linear)
+      return 0.5 * p.kn * c.overlap * c.overlap + 0.5 * c.spring.squaredNorm() / p.ks;
+    const double a = std::sqrt(eff_radius * c.overlap);
+    return 8.0 / 15.0 * p.e_star * a * c.overlap * c.overlap +
+           0.5 * c.spring.squaredNorm() / (8 * p.g_star * a);
+  };
+  for (const Contact& c : contacts) {
+    const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+    el += elastic(c, ra * rb / (ra + rb));
+  }
+  for (const Contact& c : wall_contacts) el += elastic(c, sub_radius[c.sub_a]);
+  energy.kinetic_translation = kt;
+  energy.kinetic_rotation = kr;
+  energy.elastic = el;
+}
+
+}  // namespace granlab

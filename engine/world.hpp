@@ -1,0 +1,190 @@
+// engine/world.hpp -- a world of rigid multi-sphere clumps between rigid planar walls.
+//
+// The world knows nothing of soil tests. `step()` advances it by one time step:
+//   update_neighbours -> contact_forces -> sum_onto_bodies -> integrate
+// Walls move with the velocity their owner (a protocol) gives them; the engine reports
+// the force the particles exert on each wall.
+#pragma once
+
+#include "../clumps/clump_template.hpp"
+#include "contact_law.hpp"
+#include "material.hpp"
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+// Global (non-contact) damping of body motion, applied to each body's force and torque.
+//   none
+//   local    Cundall's local non-viscous damping: F_i -= alpha |F_i| sign(v_i) for each
+//            component, likewise for the torque with the angular velocity (PFC, YADE);
+//            alpha in [0, 1).
+//   viscous  mass-proportional damping: F -= alpha m v, M -= alpha I omega; alpha in 1/s.
+// Seed 004 table 2 gives "global damping 1.0" without its convention; granlab offers
+// both forms and lets the config choose (see protocols/ for the defaults of the tests).
+enum class GlobalDamping { none, local, viscous };
+
+struct Wall {
+  int axis = 0;              // 0, 1, 2 for x, y, z
+  int side = 0;              // 0: the wall bounds the region from below (normal +axis),
+                             // 1: from above (normal -axis)
+  double position = 0;       // m, along the axis
+  double velocity = 0;       // m/s, along the axis, set by the wall's owner
+  int material = 0;          // index into World::materials
+  double normal_sign() const { return side == 0 ? 1.0 : -1.0; }
+};
+
+// A potential contact: a pair of sub-spheres (or a sub-sphere and a wall) within the
+// neighbour skin, found at the last neighbour rebuild. The record is kept while the
+// pair stays a candidate; its tangential spring is the contact's history.
+struct Contact {
+  uint64_t key;       // (sub_a << 32) | sub_b for a pair, sub_a < sub_b; (sub << 8) | wall
+  uint32_t sub_a;     // global sub-sphere index of side A
+  uint32_t sub_b;     // side B: global sub-sphere index, or the wall index
+  uint32_t params;    // index into World::pair_params
+  uint32_t touching;  // 1 when in contact at the last force evaluation
+  Vec3 spring;        // N, tangential spring force on B, world frame (history)
+  Vec3 force;         // N, total contact force on B at the last step (0 if apart)
+  Vec3 point;         // m, contact point at the last step
+  double overlap;     // m, at the last step (negative: gap)
+  float friction_work;  // J, slip dissipation during the last step (shared by both bodies)
+  float damping_work;   // J, dashpot dissipation during the last step
+};
+static_assert(sizeof(Contact) == 112, "Contact record layout changed: check cache use");
+
+struct Energy {
+  double kinetic_translation = 0;  // J, at the half step (leapfrog)
+  double kinetic_rotation = 0;     // J
+  double elastic = 0;              // J, stored in contact springs now
+  double friction = 0;             // J, dissipated by Coulomb slip, accumulated
+  double contact_damping = 0;      // J, dissipated by contact dashpots, accumulated
+  double global_damping = 0;       // J, dissipated by global damping, accumulated
+  double wall_work = 0;            // J, work done by the walls on the particles, accumulated
+  double gravity_work = 0;         // J, work done by gravity, accumulated
+  // work in - (stored + dissipated): zero for an exact bookkeeping
+  double balance_error() const {
+    return wall_work + gravity_work -
+           (kinetic_translation + kinetic_rotation + elastic + friction + contact_damping +
+            global_damping);
+  }
+};
+
+// The run is no longer physical: a NaN, a runaway energy or an overlap beyond a
+// fraction of a radius. The message says which body or contact and what was seen.
+struct InstabilityError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct WorldSettings {
+  double dt = 0;                     // s, time step
+  double skin = 0;                   // m, neighbour-list skin; 0 at finalize: 0.2 * smallest sub-sphere radius
+  Vec3 gravity = Vec3::Zero();       // m/s^2
+  GlobalDamping damping = GlobalDamping::none;
+  double damping_coefficient = 0;    // alpha, see GlobalDamping
+  double max_overlap_ratio = 0.5;    // overlap / smaller radius beyond which the run stops
+  bool rebuild_every_step = false;   // neighbour list rebuilt each step (for tests)
+};
+
+class World {
+ public:
+  // -- set-up -------------------------------------------------------------------
+  int add_material(const Material& m);
+  int add_template(const ClumpTemplate& t);
+  // Adds a body of template `tmpl`, returns its id. Velocities in the world frame.
+  int add_body(int tmpl, int material, const Vec3& position, const Quat& orientation,
+               const Vec3& velocity = Vec3::Zero(), const Vec3& angular_velocity = Vec3::Zero());
+  int add_wall(const Wall& w);
+  // Freezes the set-up: pair parameter table, first neighbour list and sub-sphere poses.
+  // Call after the last add_* and before step(). Throws std::invalid_argument on an
+  // inconsistent world (no time step, incompatible contact laws).
+  void finalize();
+
+  // dt = fraction * min(sqrt(m_min / K_max), sqrt(I_min / (K_max l_max^2))) over the
+  // bodies and material pairs (seed 004 eq. 6, plus the rotational limit of slender
+  // clumps). For Hertz-Mindlin K_max is the tangent stiffness at an overlap of 1 % of
+  // the smallest radius.
+  double critical_time_step(double fraction = 0.33) const;
+
+  // -- the step -----------------------------------------------------------------
+  void step();
+
+  // -- state (read by protocols and analysis) -------------------------------------
+  WorldSettings settings;
+  std::vector<Material> materials;
+  std::vector<ClumpTemplate> templates;
+  std::vector<ContactParams> pair_params;  // [material_a * n_materials + material_b]
+
+  // bodies (hot data contiguous per quantity)
+  std::vector<Vec3> position;          // m, centroid
+  std::vector<Quat> orientation;       // body -> world, unit
+  std::vector<Vec3> velocity;          // m/s, at the half step t - dt/2 (leapfrog)
+  std::vector<Vec3> ang_momentum;      // kg m^2/s, world frame, at the half step
+  std::vector<Vec3> ang_velocity;      // rad/s, world frame, at the half step
+  std::vector<Vec3> force;             // N, total at the last force evaluation
+  std::vector<Vec3> torque;            // N m, about the centroid, world frame
+  std::vector<double> mass;            // kg
+  std::vector<Vec3> inertia;           // kg m^2, principal moments (body frame)
+  std::vector<int> body_template;
+  std::vector<int> body_material;
+  std::vector<uint32_t> first_sub;     // index of the body's first sub-sphere
+  std::vector<Vec3> rotation_accum;    // rad, accumulated rotation vector sum(omega dt)
+  std::vector<double> friction_dissipated;  // J, share of slip dissipation per body
+  std::vector<int> contact_count;      // particle and wall contacts touching, last step
+
+  // sub-spheres (numbered body by body: sub ids are stable as long as bodies are)
+  std::vector<Vec3> sub_position;      // m, world frame, current
+  std::vector<Vec3> sub_offset;        // m, body frame offset from the centroid
+  std::vector<double> sub_radius;      // m
+  std::vector<uint32_t> sub_body;      // owner
+
+  std::vector<Wall> walls;
+  std::vector<Vec3> wall_force;        // N, force of the particles on each wall, last step
+
+  std::vector<Contact> contacts;       // sub-sphere pairs, sorted by key
+  std::vector<Contact> wall_contacts;  // sub-sphere / wall, sorted by key
+
+  Energy energy;
+  double time = 0;                     // s
+  uint64_t step_count = 0;
+  uint64_t rebuild_count = 0;
+
+  int body_count() const { return static_cast<int>(position.size()); }
+  int sub_count() const { return static_cast<int>(sub_position.size()); }
+  // Kinetic and elastic energy now (the accumulated terms are kept in `energy`).
+  void update_energy_state();
+
+  // Per-phase wall-clock seconds, accumulated (see print_timers in protocols).
+  struct Timers {
+    double neighbours = 0, forces = 0, gather = 0, integrate = 0;
+  } timers;
+
+ private:
+  friend struct WorldInternals;
+  bool finalized_ = false;
+  // neighbour-list bookkeeping
+  std::vector<Vec3> ref_position_;     // centroids at the last rebuild
+  std::vector<double> turn_since_rebuild_;  // rad, sum |omega| dt since the last rebuild
+  std::vector<double> wall_ref_;       // wall positions at the last rebuild
+  std::vector<double> body_reach_;     // max |offset| of a body's sub-spheres
+  // body -> contact index (CSR), sign +1 if the body is side B, -1 if side A
+  std::vector<uint32_t> body_contact_start_;
+  std::vector<uint32_t> body_contact_entry_;  // (contact index << 1) | (is_b ? 1 : 0)
+  std::vector<uint32_t> body_wall_start_;
+  double max_overlap_ratio_seen_ = 0;
+
+  void rebuild_neighbours();
+  bool needs_rebuild() const;
+  void compute_contact_forces();
+  void sum_onto_bodies();
+  void integrate();
+  void update_sub_positions();
+  void check_health() const;
+};
+
+// Effective mass of a contact between bodies of masses ma and mb; mb = 0 means a wall.
+inline double effective_mass(double ma, double mb) { return mb > 0 ? ma * mb / (ma + mb) : ma; }
+
+}  // namespace granlab

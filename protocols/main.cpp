@@ -1,0 +1,45 @@
+// granlab -- the command line of the virtual soil laboratory.
+//   granlab simulate SCENE.json -o DIR    run a DEM scene (engine verification cases)
+// Exit status: 0 done, 2 bad input (the message names the JSON path), 3 the run went
+// unstable (the message says what was seen), 1 anything else.
+#include "json_reader.hpp"
+#include "simulate.hpp"
+
+#include "../engine/world.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+int main(int argc, char** argv) {
+  CLI::App app{"granlab " GRANLAB_VERSION
+               " -- a multi-sphere DEM engine and virtual soil laboratory"};
+  app.require_subcommand(1);
+
+  std::string scene, out_dir;
+  CLI::App* sim = app.add_subcommand("simulate", "Run a DEM scene from JSON and record bodies, walls and energy as CSV");
+  sim->add_option("scene", scene, "Scene file (JSON; format in protocols/scene.hpp and README)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sim->add_option("-o,--output", out_dir, "Output folder (replaced only when the run completes)")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (sim->parsed()) {
+      const granlab::SimulateReport r = granlab::simulate_scene(scene, out_dir);
+      std::fprintf(stderr, "granlab simulate: %ld bodies, %ld sub-spheres, %ld steps of %.6g s in %.2f s -> %s\n",
+                   r.bodies, r.sub_spheres, r.steps, r.dt, r.wall_seconds, out_dir.c_str());
+    }
+  } catch (const granlab::ConfigError& e) {
+    std::cerr << "granlab: bad input: " << (e.path.empty() ? std::string("/") : "") << e.what() << '\n';
+    return 2;
+  } catch (const granlab::InstabilityError& e) {
+    std::cerr << "granlab: the run went unstable: " << e.what() << '\n';
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "granlab: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

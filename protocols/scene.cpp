@@ -1,0 +1,168 @@
+#include "scene.hpp"
+
+#include <map>
+
+namespace granlab {
+
+Material read_material(const JsonNode& node, const std::string& name) {
+  node.allow_only({"model", "density", "friction", "kn", "ks", "damping_ratio",
+                   "tangential_damping_ratio", "young", "poisson", "restitution", "rigid",
+                   "tension_cutoff"});
+  Material m;
+  m.name = name;
+  const std::string model = node.choice("model", "linear", {"linear", "hertz_mindlin"});
+  m.model = model == "linear" ? ContactModel::linear : ContactModel::hertz_mindlin;
+  m.density = node.number_in("density", m.density, 0, 1e6, true);
+  m.friction = node.number_in("friction", m.friction, 0, 1e3);
+  m.rigid = node.boolean("rigid", false);
+  m.tension_cutoff = node.boolean("tension_cutoff", true);
+  if (m.model == ContactModel::linear) {
+    for (const char* k : {"young", "poisson", "restitution"})
+      if (node.has(k)) throw ConfigError(node.child_path(k), "is a hertz_mindlin parameter; this material is linear");
+    m.kn = node.number_in("kn", m.kn, 0, 1e300, true);
+    m.ks = node.number_in("ks", m.ks, 0, 1e300);
+    m.damping_ratio = node.number_in("damping_ratio", m.damping_ratio, 0, 1, false, true);
+    m.tangential_damping_ratio = node.number_in("tangential_damping_ratio", 0, 0, 1, false, true);
+  } else {
+    for (const char* k : {"kn", "ks", "damping_ratio", "tangential_damping_ratio"})
+      if (node.has(k)) throw ConfigError(node.child_path(k), "is a linear-law parameter; this material is hertz_mindlin");
+    m.young = node.number_in("young", m.young, 0, 1e300, true);
+    m.poisson = node.number_in("poisson", m.poisson, -1, 0.5, true, true);
+    m.restitution = node.number_in("restitution", 1.0, 0, 1, true);
+    m.damping_ratio = 0;
+  }
+  return m;
+}
+
+ClumpTemplate read_template(const JsonNode& node, const std::string& name) {
+  node.allow_only({"spheres"});
+  const JsonNode list = node.at("spheres");
+  const size_t n = list.expect_array();
+  if (n == 0) list.fail("expected at least one sphere [x, y, z, r]");
+  if (n > 255) list.fail("at most 255 sub-spheres per clump");
+  std::vector<SubSphere> spheres;
+  for (size_t i = 0; i < n; ++i) {
+    const JsonNode s = list.at(i);
+    if (s.expect_array() != 4) s.fail("expected [x, y, z, r] in metres");
+    const double r = s.at(size_t{3}).as_number();
+    if (!(r > 0)) throw ConfigError(s.child_path(3), "the radius must be positive");
+    spheres.push_back({Vec3(s.at(size_t{0}).as_number(), s.at(size_t{1}).as_number(),
+                            s.at(size_t{2}).as_number()),
+                       r});
+  }
+  return make_clump_template(name, spheres);
+}
+
+void read_global_damping(const JsonNode& node, WorldSettings& settings) {
+  node.allow_only({"model", "coefficient"});
+  const std::string model = node.choice("model", "none", {"none", "local", "viscous"});
+  if (model == "none") {
+    settings.damping = GlobalDamping::none;
+    settings.damping_coefficient = 0;
+  } else if (model == "local") {
+    settings.damping = GlobalDamping::local;
+    settings.damping_coefficient = node.number_in("coefficient", 0.7, 0, 1, false, true);
+  } else {
+    settings.damping = GlobalDamping::viscous;
+    settings.damping_coefficient = node.number_in("coefficient", 0, 0, 1e300);
+  }
+}
+
+namespace {
+
+int axis_index(const JsonNode& w) {
+  const std::string a = w.choice("axis", "", {"x", "y", "z"});
+  return a[0] - 'x';
+}
+
+int lookup(const std::map<std::string, int>& names, const JsonNode& node, const char* key,
+           const char* what) {
+  const std::string name = node.string(key);
+  auto it = names.find(name);
+  if (it == names.end()) throw ConfigError(node.child_path(key), std::string("no ") + what + " named \"" + name + "\"");
+  return it->second;
+}
+
+}  // namespace
+
+std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
+  const JsonNode root(json, "");
+  root.allow_only({"materials", "templates", "bodies", "walls", "time_step", "steps",
+                   "output_every", "gravity", "skin", "global_damping"});
+  auto world = std::make_unique<World>();
+
+  std::map<std::string, int> material_ids, template_ids;
+  const JsonNode mats = root.at("materials");
+  mats.expect_object();
+  if (mats.json().empty()) mats.fail("expected at least one material");
+  for (auto it = mats.json().begin(); it != mats.json().end(); ++it) {
+    const JsonNode m(it.value(), mats.child_path(it.key()));
+    material_ids[it.key()] = world->add_material(read_material(m, it.key()));
+  }
+  const JsonNode tmpls = root.at("templates");
+  tmpls.expect_object();
+  for (auto it = tmpls.json().begin(); it != tmpls.json().end(); ++it) {
+    const JsonNode t(it.value(), tmpls.child_path(it.key()));
+    template_ids[it.key()] = world->add_template(read_template(t, it.key()));
+  }
+  const JsonNode bodies = root.at("bodies");
+  const size_t nb = bodies.expect_array();
+  if (nb == 0) bodies.fail("expected at least one body");
+  for (size_t i = 0; i < nb; ++i) {
+    const JsonNode b = bodies.at(i);
+    b.allow_only({"template", "material", "position", "orientation", "velocity", "angular_velocity"});
+    const int t = lookup(template_ids, b, "template", "template");
+    const int m = lookup(material_ids, b, "material", "material");
+    if (!b.has("position")) throw ConfigError(b.child_path("position"), "required key is missing");
+    const Vec3 x = b.vec3("position", Vec3::Zero());
+    const Eigen::Vector4d q = b.vec4("orientation", Eigen::Vector4d(1, 0, 0, 0));
+    if (!(q.norm() > 1e-12)) throw ConfigError(b.child_path("orientation"), "expected a non-zero quaternion [w, x, y, z]");
+    // the template's spheres were given in their own frame: place the union centroid at x
+    // and compose the body's principal frame with the requested orientation
+    const ClumpTemplate& tp = world->templates[t];
+    const Quat q_user(q[0], q[1], q[2], q[3]);
+    const Quat q_body = q_user.normalized() * Quat(tp.input_rotation);
+    world->add_body(t, m, x, q_body, b.vec3("velocity", Vec3::Zero()),
+                    b.vec3("angular_velocity", Vec3::Zero()));
+  }
+  if (root.has("walls")) {
+    const JsonNode walls = root.at("walls");
+    const size_t nw = walls.expect_array();
+    for (size_t i = 0; i < nw; ++i) {
+      const JsonNode w = walls.at(i);
+      w.allow_only({"axis", "side", "position", "velocity", "material"});
+      Wall wall;
+      wall.axis = axis_index(w);
+      wall.side = w.choice("side", "", {"min", "max"}) == "min" ? 0 : 1;
+      wall.position = w.number("position");
+      wall.velocity = w.number("velocity", 0);
+      wall.material = lookup(material_ids, w, "material", "material");
+      world->add_wall(wall);
+    }
+  }
+  world->settings.gravity = root.vec3("gravity", Vec3::Zero());
+  world->settings.skin = root.number_in("skin", 0, 0, 1e300);
+  if (root.has("global_damping")) read_global_damping(root.at("global_damping"), world->settings);
+
+  const JsonNode ts = root.at("time_step");
+  if (ts.json().is_object()) {
+    ts.allow_only({"fraction"});
+    const double f = ts.number_in("fraction", 0.33, 0, 1, true);
+    world->settings.dt = world->critical_time_step(f);
+  } else {
+    const double dt = ts.as_number();
+    if (!(dt > 0)) ts.fail("expected a positive time step in seconds, or {\"fraction\": f}");
+    world->settings.dt = dt;
+  }
+  run.steps = root.integer("steps", 0, 0, 1L << 50);
+  if (!root.has("steps")) throw ConfigError("/steps", "required key is missing");
+  run.output_every = root.integer("output_every", std::max(1L, run.steps / 100), 1, 1L << 50);
+  try {
+    world->finalize();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("/materials", e.what());
+  }
+  return world;
+}
+
+}  // namespace granlab

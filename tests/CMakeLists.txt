@@ -1,0 +1,20 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_executable(granlab_tests
+  test_main.cpp
+  test_clump_mass.cpp
+  test_contact_laws.cpp
+  test_chung_ooi.cpp
+  test_rotation.cpp
+  test_energy_box.cpp
+  test_history_rebuild.cpp
+  test_determinism.cpp
+  test_scene.cpp)
+target_link_libraries(granlab_tests PRIVATE granlab_protocols Catch2::Catch2)
+target_compile_definitions(granlab_tests PRIVATE
+  GRANLAB_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  GRANLAB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+  GRANLAB_BINARY="$<TARGET_FILE:granlab>")
+add_dependencies(granlab_tests granlab)
+catch_discover_tests(granlab_tests)
