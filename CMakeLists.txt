@@ -35,7 +35,7 @@ target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
 add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp)
 target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
-add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp)
+add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp)
 target_link_libraries(granlab_analysis PUBLIC granlab_engine)
 
 add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp

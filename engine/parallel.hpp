@@ -8,7 +8,7 @@ namespace granlab {
 
 // Fixed block length of the deterministic reductions: block sums are formed in
 // parallel and added in block order, so the result is the same for any thread count.
-inline constexpr std::size_t kReductionBlock = 2048;
+inline constexpr std::size_t kReductionBlock = 256;
 
 // Calls fn(begin, end, block) for consecutive blocks of [0, n) of kReductionBlock items
 // in parallel and returns the number of blocks.

@@ -38,14 +38,23 @@ struct IntegrationWork {
 // by the angle the free rotor turns in time h (one factor of the symplectic splitting of
 // Dullweber, Leimkuhler & McLachlan 1997).
 inline void rotate_about_axis(int k, double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
-  const double theta = h * l_body[k] * inv_inertia[k];
-  const double c = std::cos(theta), s = std::sin(theta);
+  const double half = 0.5 * h * l_body[k] * inv_inertia[k];
+  // sin and cos of the half angle: Taylor to x^7 below 1e-2 (error < 1e-19), else libm
+  double sh, ch;
+  if (std::abs(half) < 1e-2) {
+    const double x2 = half * half;
+    sh = half * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42)));
+    ch = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
+  } else {
+    sh = std::sin(half);
+    ch = std::cos(half);
+  }
+  const double c = 1 - 2 * sh * sh, s = 2 * sh * ch;  // the full angle
   const int i = (k + 1) % 3, j = (k + 2) % 3;
   // the body turns by +theta about e_k, so its momentum seen from the body turns by -theta
   const double li = l_body[i], lj = l_body[j];
   l_body[i] = c * li + s * lj;
   l_body[j] = -s * li + c * lj;
-  const double ch = std::cos(0.5 * theta), sh = std::sin(0.5 * theta);
   Quat r(ch, 0, 0, 0);
   r.vec()[k] = sh;
   q = q * r;
@@ -132,7 +141,7 @@ void World::finalize() {
   if (settings.skin <= 0) {
     double rmin = 1e300;
     for (double r : sub_radius) rmin = std::min(rmin, r);
-    settings.skin = sub_radius.empty() ? 1e-3 : 0.2 * rmin;
+    settings.skin = sub_radius.empty() ? 1e-3 : 0.1 * rmin;
   }
   if (!(settings.dt > 0)) throw std::invalid_argument("the time step must be positive");
   wall_force.assign(walls.size(), Vec3::Zero());
@@ -141,7 +150,7 @@ void World::finalize() {
   rebuild_neighbours();
 }
 
-double World::critical_time_step(double fraction) const {
+double World::max_contact_stiffness() const {
   double kmax = 0, rmin = 1e300;
   for (double r : sub_radius) rmin = std::min(rmin, r);
   std::vector<char> on_body(materials.size(), 0), on_wall(materials.size(), 0);
@@ -158,6 +167,11 @@ double World::critical_time_step(double fraction) const {
         kmax = std::max({kmax, 2 * p.e_star * a_c, 8 * p.g_star * a_c});
       }
     }
+  return kmax;
+}
+
+double World::critical_time_step(double fraction) const {
+  const double kmax = max_contact_stiffness();
   if (!(kmax > 0) || mass.empty()) throw std::invalid_argument("critical_time_step: empty world");
   double dt = 1e300;
   for (int i = 0; i < body_count(); ++i) {
@@ -299,8 +313,8 @@ void World::rebuild_neighbours() {
   }
 
   // 3. new records, with the history of the pairs that were candidates before
-  auto rebuild_list = [&](std::vector<Contact>& list, const std::vector<std::vector<uint64_t>>& keys,
-                          bool wall) {
+  auto rebuild_list = [&](std::vector<Contact>& list, std::vector<ContactLoad>& load,
+                          const std::vector<std::vector<uint64_t>>& keys, bool wall) {
     size_t total = 0;
     for (const auto& k : keys) total += k.size();
     std::vector<Contact> fresh(total);
@@ -317,17 +331,17 @@ void World::rebuild_neighbours() {
       const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
       r.params = static_cast<uint32_t>(ma * materials.size() + mb);
       r.touching = 0;
-      r.spring = r.force = r.point = Vec3::Zero();
+      r.spring = Vec3::Zero();
       r.overlap = 0;
-      r.friction_work = r.damping_work = 0;
       auto it = std::lower_bound(old.begin(), old.end(), r.key,
                                  [](const Contact& x, uint64_t key) { return x.key < key; });
       if (it != old.end() && it->key == r.key) r = *it;
     }
     list.swap(fresh);
+    load.assign(total, ContactLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f});
   };
-  rebuild_list(contacts, pair_keys, false);
-  rebuild_list(wall_contacts, wall_keys, true);
+  rebuild_list(contacts, loads, pair_keys, false);
+  rebuild_list(wall_contacts, wall_loads, wall_keys, true);
 
   // 4. body -> contacts index, in key order for a fixed summation order
   body_contact_start_.assign(n + 1, 0);
@@ -361,34 +375,36 @@ void World::compute_contact_forces() {
 #pragma omp parallel for schedule(static) reduction(max : worst)
   for (size_t k = 0; k < np; ++k) {
     Contact& c = contacts[k];
+    ContactLoad& load = loads[k];
     const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
     const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
     const double dist2 = d.squaredNorm();
     const double sum = ra + rb;
     if (dist2 >= sum * sum) {
       c.touching = 0;
-      c.spring = c.force = Vec3::Zero();
+      c.spring = Vec3::Zero();
       c.overlap = sum - std::sqrt(dist2);
-      c.friction_work = c.damping_work = 0;
+      load.force = Vec3::Zero();
+      load.friction_work = load.damping_work = 0;
       continue;
     }
     const double dist = std::sqrt(dist2);
     ContactGeometry g;
     g.normal = d / dist;
     g.overlap = sum - dist;
-    c.point = sub_position[c.sub_a] + g.normal * (ra - 0.5 * g.overlap);
+    load.point = sub_position[c.sub_a] + g.normal * (ra - 0.5 * g.overlap);
     const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-    const Vec3 va = velocity[ba] + ang_velocity[ba].cross(c.point - position[ba]);
-    const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(c.point - position[bb]);
+    const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
+    const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
     g.rel_velocity = vb - va;
     g.eff_mass = effective_mass(mass[ba], mass[bb]);
     g.eff_radius = ra * rb / sum;
     const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
     c.touching = 1;
-    c.force = out.force;
     c.overlap = g.overlap;
-    c.friction_work = static_cast<float>(out.friction_work);
-    c.damping_work = static_cast<float>(out.damping_work);
+    load.force = out.force;
+    load.friction_work = static_cast<float>(out.friction_work);
+    load.damping_work = static_cast<float>(out.damping_work);
     worst = std::max(worst, g.overlap / std::min(ra, rb));
   }
 
@@ -396,90 +412,97 @@ void World::compute_contact_forces() {
 #pragma omp parallel for schedule(static) reduction(max : worst)
   for (size_t k = 0; k < nw; ++k) {
     Contact& c = wall_contacts[k];
+    ContactLoad& load = wall_loads[k];
     const Wall& w = walls[c.sub_b];
     const double r = sub_radius[c.sub_a];
     const Vec3& p = sub_position[c.sub_a];
     const double dist = (p[w.axis] - w.position) * w.normal_sign();
     if (dist >= r) {
       c.touching = 0;
-      c.spring = c.force = Vec3::Zero();
+      c.spring = Vec3::Zero();
       c.overlap = r - dist;
-      c.friction_work = c.damping_work = 0;
+      load.force = Vec3::Zero();
+      load.friction_work = load.damping_work = 0;
       continue;
     }
     ContactGeometry g;
     g.normal = Vec3::Zero();
     g.normal[w.axis] = w.normal_sign();  // from the wall (A) into the particle (B)
     g.overlap = r - dist;
-    c.point = p - g.normal * (r - 0.5 * g.overlap);
+    load.point = p - g.normal * (r - 0.5 * g.overlap);
     const uint32_t b = sub_body[c.sub_a];
     Vec3 vw = Vec3::Zero();
     vw[w.axis] = w.velocity;
-    g.rel_velocity = velocity[b] + ang_velocity[b].cross(c.point - position[b]) - vw;
+    g.rel_velocity = velocity[b] + ang_velocity[b].cross(load.point - position[b]) - vw;
     g.eff_mass = mass[b];
     g.eff_radius = r;
     const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
     c.touching = 1;
-    c.force = out.force;  // on the particle
     c.overlap = g.overlap;
-    c.friction_work = static_cast<float>(out.friction_work);
-    c.damping_work = static_cast<float>(out.damping_work);
+    load.force = out.force;  // on the particle
+    load.friction_work = static_cast<float>(out.friction_work);
+    load.damping_work = static_cast<float>(out.damping_work);
     worst = std::max(worst, g.overlap / r);
   }
   max_overlap_ratio_seen_ = worst;
 
   // forces on the walls and the work of the walls: serial, in key order
   std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
-  for (const Contact& c : wall_contacts) {
+  for (size_t k = 0; k < nw; ++k) {
+    const Contact& c = wall_contacts[k];
     if (!c.touching) continue;
     const Wall& w = walls[c.sub_b];
-    wall_force[c.sub_b] -= c.force;
-    energy.wall_work += c.force[w.axis] * w.velocity * dt;
+    wall_force[c.sub_b] -= wall_loads[k].force;
+    energy.wall_work += wall_loads[k].force[w.axis] * w.velocity * dt;
   }
 }
 
 void World::sum_onto_bodies() {
   const int n = body_count();
-  std::vector<double> damping_part((n + kReductionBlock - 1) / kReductionBlock, 0.0);
+  struct GatherWork {
+    double friction = 0, damping = 0;
+  };
+  std::vector<GatherWork> part((n + kReductionBlock - 1) / kReductionBlock);
   for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
-    double dwork = 0;
+    GatherWork work;
     for (size_t i = begin; i < end; ++i) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      double fric = 0;
+      double fric = 0, damp = 0;
       int touching = 0;
       for (uint32_t e = body_contact_start_[i]; e < body_contact_start_[i + 1]; ++e) {
         const uint32_t entry = body_contact_entry_[e];
-        const Contact& c = contacts[entry >> 1];
-        if (!c.touching) continue;
+        const ContactLoad& c = loads[entry >> 1];
+        if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;  // apart
         const Vec3 fc = (entry & 1u) ? c.force : Vec3(-c.force);
         f += fc;
         t += (c.point - position[i]).cross(fc);
         fric += 0.5 * c.friction_work;
-        dwork += 0.5 * c.damping_work;
+        damp += 0.5 * c.damping_work;
         ++touching;
       }
       for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
-        const Contact& c = wall_contacts[k];
-        if (!c.touching) continue;
+        const ContactLoad& c = wall_loads[k];
+        if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
         f += c.force;
         t += (c.point - position[i]).cross(c.force);
         fric += c.friction_work;
-        dwork += c.damping_work;
+        damp += c.damping_work;
         ++touching;
       }
       force[i] = f;
       torque[i] = t;
       friction_dissipated[i] += fric;
       contact_count[i] = touching;
+      work.friction += fric;
+      work.damping += damp;
     }
-    damping_part[block] = dwork;
+    part[block] = work;
   });
-  double fric_total = 0;
-  // the friction total is the sum of the per-contact terms, in contact order
-  for (const Contact& c : contacts) fric_total += c.touching ? c.friction_work : 0.0f;
-  for (const Contact& c : wall_contacts) fric_total += c.touching ? c.friction_work : 0.0f;
-  energy.friction += fric_total;
-  energy.contact_damping += ordered_sum(damping_part, 0.0);
+  // block sums added in block order: the same total for any thread count
+  for (const GatherWork& w : part) {
+    energy.friction += w.friction;
+    energy.contact_damping += w.damping;
+  }
 }
 
 void World::integrate() {
@@ -566,7 +589,7 @@ void World::check_health() const {
   if (max_overlap_ratio_seen_ <= settings.max_overlap_ratio) return;
   std::ostringstream msg;
   msg.precision(3);
-  auto report = [&](const std::vector<Contact>& list, bool wall) {
+  auto report = [&](const std::vector<Contact>& list, bool wall) -> bool {
     for (const Contact& c : list) {
       const double r = wall ? sub_radius[c.sub_a] : std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]);
       if (c.touching && c.overlap / r > settings.max_overlap_ratio) {
@@ -605,6 +628,18 @@ void World::step() {
   timers.integrate += seconds_since(t0);
   time += settings.dt;
   ++step_count;
+}
+
+size_t World::memory_bytes() const {
+  size_t bytes = 0;
+  auto add = [&](const auto& v) { bytes += v.capacity() * sizeof(v[0]); };
+  add(position), add(orientation), add(velocity), add(ang_momentum), add(ang_velocity);
+  add(force), add(torque), add(mass), add(inertia), add(body_template), add(body_material);
+  add(first_sub), add(rotation_accum), add(friction_dissipated), add(contact_count);
+  add(sub_position), add(sub_offset), add(sub_radius), add(sub_body);
+  add(contacts), add(wall_contacts), add(loads), add(wall_loads), add(ref_position_), add(turn_since_rebuild_);
+  add(body_reach_), add(body_contact_start_), add(body_contact_entry_), add(body_wall_start_);
+  return bytes;
 }
 
 void World::update_energy_state() {

@@ -39,7 +39,9 @@ struct Wall {
 
 // A potential contact: a pair of sub-spheres (or a sub-sphere and a wall) within the
 // neighbour skin, found at the last neighbour rebuild. The record is kept while the
-// pair stays a candidate; its tangential spring is the contact's history.
+// pair stays a candidate; its tangential spring is the contact's history. What the last
+// force evaluation produced is in the parallel ContactLoad array (the force gather reads
+// only that, so its stride is short).
 struct Contact {
   uint64_t key;       // (sub_a << 32) | sub_b for a pair, sub_a < sub_b; (sub << 8) | wall
   uint32_t sub_a;     // global sub-sphere index of side A
@@ -47,13 +49,17 @@ struct Contact {
   uint32_t params;    // index into World::pair_params
   uint32_t touching;  // 1 when in contact at the last force evaluation
   Vec3 spring;        // N, tangential spring force on B, world frame (history)
-  Vec3 force;         // N, total contact force on B at the last step (0 if apart)
-  Vec3 point;         // m, contact point at the last step
   double overlap;     // m, at the last step (negative: gap)
+};
+static_assert(sizeof(Contact) == 56, "Contact record layout changed: check cache use");
+
+struct ContactLoad {
+  Vec3 force;           // N, total contact force on B at the last step (0 if apart)
+  Vec3 point;           // m, contact point at the last step
   float friction_work;  // J, slip dissipation during the last step (shared by both bodies)
   float damping_work;   // J, dashpot dissipation during the last step
 };
-static_assert(sizeof(Contact) == 112, "Contact record layout changed: check cache use");
+static_assert(sizeof(ContactLoad) == 56, "ContactLoad layout changed: check cache use");
 
 struct Energy {
   double kinetic_translation = 0;  // J, at the half step (leapfrog)
@@ -80,7 +86,7 @@ struct InstabilityError : std::runtime_error {
 
 struct WorldSettings {
   double dt = 0;                     // s, time step
-  double skin = 0;                   // m, neighbour-list skin; 0 at finalize: 0.2 * smallest sub-sphere radius
+  double skin = 0;                   // m, neighbour-list skin; 0 at finalize: 0.1 * smallest sub-sphere radius
   Vec3 gravity = Vec3::Zero();       // m/s^2
   GlobalDamping damping = GlobalDamping::none;
   double damping_coefficient = 0;    // alpha, see GlobalDamping
@@ -107,6 +113,9 @@ class World {
   // clumps). For Hertz-Mindlin K_max is the tangent stiffness at an overlap of 1 % of
   // the smallest radius.
   double critical_time_step(double fraction = 0.33) const;
+  // The largest normal or tangential stiffness of any pair that can meet (N/m), as used
+  // by critical_time_step.
+  double max_contact_stiffness() const;
 
   // -- the step -----------------------------------------------------------------
   void step();
@@ -132,7 +141,7 @@ class World {
   std::vector<uint32_t> first_sub;     // index of the body's first sub-sphere
   std::vector<Vec3> rotation_accum;    // rad, accumulated rotation vector sum(omega dt)
   std::vector<double> friction_dissipated;  // J, share of slip dissipation per body
-  std::vector<int> contact_count;      // particle and wall contacts touching, last step
+  std::vector<int> contact_count;      // particle and wall contacts carrying force, last step
 
   // sub-spheres (numbered body by body: sub ids are stable as long as bodies are)
   std::vector<Vec3> sub_position;      // m, world frame, current
@@ -144,7 +153,9 @@ class World {
   std::vector<Vec3> wall_force;        // N, force of the particles on each wall, last step
 
   std::vector<Contact> contacts;       // sub-sphere pairs, sorted by key
+  std::vector<ContactLoad> loads;      // contacts[k]'s force at the last step
   std::vector<Contact> wall_contacts;  // sub-sphere / wall, sorted by key
+  std::vector<ContactLoad> wall_loads; // wall_contacts[k]'s force (on the particle)
 
   Energy energy;
   double time = 0;                     // s
@@ -153,6 +164,9 @@ class World {
 
   int body_count() const { return static_cast<int>(position.size()); }
   int sub_count() const { return static_cast<int>(sub_position.size()); }
+  // Bytes held by the world's arrays (capacity, not size): bodies, sub-spheres, contacts
+  // and the neighbour bookkeeping.
+  size_t memory_bytes() const;
   // Kinetic and elastic energy now (the accumulated terms are kept in `energy`).
   void update_energy_state();
 

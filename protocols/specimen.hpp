@@ -44,14 +44,20 @@ struct LooseSpecimenDef {
 void add_loose_specimen(World& world, const LooseSpecimenDef& def);
 
 struct CompactionDef {
-  double target_mean_stress = 1e5;  // Pa, stop when the mean wall stress passes it
-  double strain_per_step = 2e-6;    // -, box strain per step at full speed (slows near the target)
+  double target_mean_stress = 1e5;  // Pa, every wall servoed to it
+  double strain_per_step = 2e-6;    // -, cap on the box strain per step (wall speed cap)
   double friction = 0.0;            // interparticle friction while compacting (dense packing)
+  double tolerance = 0.01;          // done when every wall stress is within this fraction
+  double max_unbalanced = 0.01;     // ... and the unbalanced force index is below this
+  double gain = 0.5;                // servo relaxation factor alpha (design.md "Servo control")
   long max_steps = 2000000;
 };
 
-// Walls move inward symmetrically until the mean wall stress reaches the target, then
-// stop; interparticle friction is restored afterwards. Returns the steps taken.
+// Servo-controlled isotropic compaction: each pair of opposite walls moves symmetrically
+// with v = alpha A (sigma_target - sigma) / (Kn Nc dt) (capped), until every wall stress
+// is within the tolerance of the target and the packing is in equilibrium (Iuf below
+// max_unbalanced). Interparticle friction is restored afterwards; walls are left at rest.
+// Returns the steps taken; throws std::runtime_error if max_steps is reached.
 long compact_isotropic(World& world, const CompactionDef& def);
 
 }  // namespace granlab

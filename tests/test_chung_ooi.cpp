@@ -86,7 +86,7 @@ TEST_CASE("Chung & Ooi tests 1-2: elastic normal impacts match Hertz within 1 %"
         if (c.touching) {
           touched = true;
           ++steps;
-          peak = std::max(peak, c.force.norm());
+          peak = std::max(peak, w.loads.at(0).force.norm());
           overlap = std::max(overlap, c.overlap);
         } else if (touched) {
           break;

@@ -1,0 +1,51 @@
+#include "micro_measures.hpp"
+
+#include <cmath>
+
+namespace granlab {
+
+double unbalanced_force_index(const World& w) {
+  double contact_sq = 0;
+  long nc = 0;
+  for (const auto* list : {&w.loads, &w.wall_loads})
+    for (const ContactLoad& c : *list) {
+      const double f2 = c.force.squaredNorm();
+      contact_sq += f2;
+      nc += f2 > 0;
+    }
+  if (nc == 0 || w.body_count() == 0) return 0;
+  double body_sq = 0;
+  for (int i = 0; i < w.body_count(); ++i) body_sq += (w.force[i] + w.mass[i] * w.settings.gravity).squaredNorm();
+  return std::sqrt((body_sq / w.body_count()) / (contact_sq / nc));
+}
+
+double mechanical_coordination_number(const World& w) {
+  std::vector<int> degree(w.body_count(), 0);
+  // contacts are sorted by (sub_a, sub_b) with sub-spheres numbered body by body, so the
+  // sub-sphere pairs of one body pair need not be adjacent: mark pairs per lower body
+  uint32_t last_a = UINT32_MAX, last_b = UINT32_MAX;
+  std::vector<uint32_t> seen_with;  // bodies already counted for the current lower body
+  uint32_t current = UINT32_MAX;
+  long nc = 0;
+  for (const Contact& c : w.contacts) {
+    if (!c.touching) continue;
+    const uint32_t a = w.sub_body[c.sub_a], b = w.sub_body[c.sub_b];
+    if (a != current) {
+      current = a;
+      seen_with.clear();
+    }
+    if (a == last_a && b == last_b) continue;
+    bool counted = false;
+    for (uint32_t x : seen_with) counted = counted || x == b;
+    last_a = a, last_b = b;
+    if (counted) continue;
+    seen_with.push_back(b);
+    ++degree[a], ++degree[b], ++nc;
+  }
+  long n0 = 0, n1 = 0;
+  for (int d : degree) n0 += d == 0, n1 += d == 1;
+  const long denom = w.body_count() - n0 - n1;
+  return denom > 0 ? double(2 * nc - n1) / denom : 0.0;
+}
+
+}  // namespace granlab

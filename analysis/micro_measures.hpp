@@ -1,0 +1,18 @@
+// analysis/micro_measures.hpp -- contact-network measures of a packing.
+#pragma once
+
+#include "../engine/world.hpp"
+
+namespace granlab {
+
+// Unbalanced force index (Ng 2006; seed 004 eq. 12):
+//   Iuf = sqrt( mean_bodies |F_body|^2 / mean_contacts |F_contact|^2 )
+// over the touching particle-particle and particle-wall contacts; 0 for no contact.
+double unbalanced_force_index(const World& w);
+
+// Mechanical coordination number (Thornton 2000): Zm = (2 Nc - N1) / (Np - N0 - N1),
+// Nc counting touching particle pairs once however many sub-sphere pairs touch, N0 and
+// N1 the particles with 0 and 1 particle contacts. Walls are not particles.
+double mechanical_coordination_number(const World& w);
+
+}  // namespace granlab
