@@ -28,18 +28,20 @@ if(GRANLAB_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-add_library(granlab_clumps STATIC clumps/clump_template.cpp)
+add_library(granlab_clumps STATIC clumps/clump_template.cpp clumps/scale.cpp)
 target_include_directories(granlab_clumps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
 
 add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp)
 target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
-add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp)
-target_link_libraries(granlab_analysis PUBLIC granlab_engine)
+add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp analysis/macro.cpp analysis/hdf5_output.cpp)
+target_link_libraries(granlab_analysis PUBLIC granlab_engine PRIVATE HDF5::HDF5)
 
 add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
-                                     protocols/specimen.cpp protocols/simulate.cpp)
+                                     protocols/specimen.cpp protocols/simulate.cpp
+                                     protocols/servo.cpp protocols/lab_config.cpp protocols/lab.cpp
+                                     protocols/campaign.cpp)
 target_link_libraries(granlab_protocols PUBLIC granlab_analysis nlohmann_json::nlohmann_json)
 target_compile_definitions(granlab_protocols PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
 

@@ -1,13 +1,17 @@
 // granlab -- the command line of the virtual soil laboratory.
+//   granlab run CAMPAIGN.json -o DIR      run a campaign of laboratory tests
 //   granlab simulate SCENE.json -o DIR    run a DEM scene (engine verification cases)
 // Exit status: 0 done, 2 bad input (the message names the JSON path), 3 the run went
 // unstable (the message says what was seen), 1 anything else.
+#include "campaign.hpp"
 #include "json_reader.hpp"
 #include "simulate.hpp"
 
 #include "../engine/world.hpp"
 
 #include <CLI/CLI.hpp>
+
+#include <unistd.h>
 
 #include <cstdio>
 #include <iostream>
@@ -24,8 +28,29 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   sim->add_option("-o,--output", out_dir, "Output folder (replaced only when the run completes)")->required();
 
+  std::string campaign_file, campaign_dir;
+  int jobs = 0;
+  bool force = false, quiet = false;
+  CLI::App* run = app.add_subcommand("run", "Run a campaign of laboratory tests (specimen, stages, sweep) from JSON");
+  run->add_option("campaign", campaign_file, "Campaign file (JSON; format in protocols/lab_config.hpp, examples/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run->add_option("-o,--output", campaign_dir, "Output folder: one sub-folder per run")->required();
+  run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)");
+  run->add_flag("--force", force, "Rerun runs that are already complete");
+  run->add_flag("-q,--quiet", quiet, "No progress lines");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (run->parsed()) {
+      const granlab::Json campaign = granlab::read_json_file(campaign_file);
+      const auto runs = granlab::expand_campaign(campaign);
+      granlab::CampaignOptions opt;
+      opt.jobs = jobs;
+      opt.force = force;
+      opt.progress = !quiet && isatty(STDERR_FILENO);
+      return granlab::run_campaign(runs, campaign, campaign_dir, opt);
+    }
     if (sim->parsed()) {
       const granlab::SimulateReport r = granlab::simulate_scene(scene, out_dir);
       std::fprintf(stderr, "granlab simulate: %ld bodies, %ld sub-spheres, %ld steps of %.6g s in %.2f s -> %s\n",

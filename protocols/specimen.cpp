@@ -19,10 +19,13 @@ Quat Rng::orientation() {
 }
 
 void add_loose_specimen(World& world, const LooseSpecimenDef& def) {
-  if (def.bodies <= 0 || def.templates.empty())
+  if (def.bodies <= 0 || (def.templates.empty() && def.body_templates.empty()))
     throw std::invalid_argument("a specimen needs bodies and at least one template");
+  if (!def.body_templates.empty() && static_cast<int>(def.body_templates.size()) != def.bodies)
+    throw std::invalid_argument("body_templates must name one template per body");
   double rmax = 0;
   for (int t : def.templates) rmax = std::max(rmax, world.templates.at(t).bounding_radius);
+  for (int t : def.body_templates) rmax = std::max(rmax, world.templates.at(t).bounding_radius);
   const double spacing = 2 * rmax * def.spacing_factor;
   const int side = static_cast<int>(std::ceil(std::cbrt(static_cast<double>(def.bodies)) - 1e-9));
   const double half = 0.5 * side * spacing;
@@ -34,7 +37,9 @@ void add_loose_specimen(World& world, const LooseSpecimenDef& def) {
       for (int i = 0; i < side && placed < def.bodies; ++i, ++placed) {
         Vec3 x(-half + (i + 0.5) * spacing, -half + (j + 0.5) * spacing, -half + (k + 0.5) * spacing);
         for (int a = 0; a < 3; ++a) x[a] += def.jitter * free_gap * (rng.uniform() - 0.5);
-        const int t = def.templates[static_cast<size_t>(rng.uniform() * def.templates.size())];
+        const int t = def.body_templates.empty()
+                          ? def.templates[static_cast<size_t>(rng.uniform() * def.templates.size())]
+                          : def.body_templates[placed];
         world.add_body(t, def.material, x, rng.orientation());
       }
   for (int axis = 0; axis < 3; ++axis)

@@ -32,6 +32,7 @@ class Rng {
 struct LooseSpecimenDef {
   int bodies = 1000;
   std::vector<int> templates;      // template ids, drawn in turn at random
+  std::vector<int> body_templates; // if not empty: the template of each body, in order
   int material = 0;                // body material
   int wall_material = 0;
   double spacing_factor = 1.05;    // lattice spacing / largest bounding diameter (> 1: no overlap)

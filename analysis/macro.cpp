@@ -1,0 +1,56 @@
+#include "macro.hpp"
+
+#include "micro_measures.hpp"
+
+#include <cmath>
+
+namespace granlab {
+
+ReferenceBox reference_box(const World& w, const WallBox& box) {
+  ReferenceBox r;
+  r.lengths = box_lengths(w, box);
+  r.volume = r.lengths.prod();
+  return r;
+}
+
+double solid_volume(const World& w) {
+  double v = 0;
+  for (int i = 0; i < w.body_count(); ++i) v += w.templates[w.body_template[i]].volume;
+  return v;
+}
+
+MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
+                         double vs, double strain_rate, double d50, double density) {
+  MacroState m;
+  m.step = w.step_count;
+  m.time = w.time;
+  const Vec3 l = box_lengths(w, box);
+  for (int k = 0; k < 3; ++k) m.eps[k] = (ref.lengths[k] - l[k]) / ref.lengths[k];
+  const double v = l.prod();
+  m.eps_v = (v - ref.volume) / ref.volume;
+  m.sigma = wall_stresses(w, box);
+  const double s1 = m.sigma[0], s2 = m.sigma[1], s3 = m.sigma[2];
+  m.b = std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
+  m.sin_phi = s1 + s3 > 0 ? (s1 - s3) / (s1 + s3) : 0.0;
+  m.void_ratio = (v - vs) / vs;
+  m.zm = mechanical_coordination_number(w);
+  m.iuf = unbalanced_force_index(w);
+  const double p = m.sigma.mean();
+  m.inertial_number = p > 0 ? std::abs(strain_rate) * d50 * std::sqrt(density / p) : 0.0;
+  return m;
+}
+
+const std::vector<std::string>& macro_columns() {
+  static const std::vector<std::string> cols = {
+      "step", "time", "eps1", "eps2", "eps3", "eps_v", "sigma1", "sigma2", "sigma3", "b",
+      "sin_phi", "void_ratio", "Zm", "Iuf", "inertial_number"};
+  return cols;
+}
+
+std::vector<double> macro_values(const MacroState& m) {
+  return {double(m.step), m.time,     m.eps[0],  m.eps[1],       m.eps[2],
+          m.eps_v,        m.sigma[0], m.sigma[1], m.sigma[2],    m.b,
+          m.sin_phi,      m.void_ratio, m.zm,     m.iuf,         m.inertial_number};
+}
+
+}  // namespace granlab

@@ -1,0 +1,167 @@
+#include "campaign.hpp"
+
+#include "lab.hpp"
+
+#include <omp.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+namespace granlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string value_label(const Json& v) {
+  std::string s = v.is_string() ? v.get<std::string>() : v.dump();
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
+bool run_complete(const fs::path& dir, const Json& config) {
+  if (!fs::exists(dir / "summary.json") || !fs::exists(dir / "config.json")) return false;
+  try {
+    std::ifstream in(dir / "config.json");
+    return Json::parse(in) == config;
+  } catch (...) {
+    return false;
+  }
+}
+
+}  // namespace
+
+std::vector<CampaignRun> expand_campaign(const Json& campaign) {
+  if (!campaign.is_object()) throw ConfigError("", "expected a JSON object");
+  Json base = campaign;
+  std::vector<std::pair<std::string, std::vector<Json>>> axes;
+  if (campaign.contains("sweep")) {
+    const JsonNode sweep(campaign.at("sweep"), "/sweep");
+    sweep.expect_object();
+    for (auto it = sweep.json().begin(); it != sweep.json().end(); ++it) {
+      const JsonNode values(it.value(), sweep.child_path(it.key()));
+      if (values.expect_array() == 0) values.fail("expected a non-empty list of values");
+      Json::json_pointer ptr;
+      try {
+        ptr = Json::json_pointer(it.key());
+      } catch (const std::exception&) {
+        throw ConfigError(sweep.child_path(it.key()), "not a JSON pointer (e.g. /stages/3/b)");
+      }
+      if (it.key().rfind("/sweep", 0) == 0) throw ConfigError(sweep.child_path(it.key()), "cannot sweep the sweep");
+      if (!campaign.contains(ptr)) throw ConfigError(sweep.child_path(it.key()), "points to nothing in the campaign (set a default value there)");
+      axes.emplace_back(it.key(), std::vector<Json>(values.json().begin(), values.json().end()));
+    }
+    base.erase("sweep");
+  }
+  std::vector<CampaignRun> runs;
+  std::vector<size_t> index(axes.size(), 0);
+  for (;;) {
+    CampaignRun r;
+    r.config = base;
+    std::string name;
+    for (size_t a = 0; a < axes.size(); ++a) {
+      const Json& v = axes[a].second[index[a]];
+      r.config[Json::json_pointer(axes[a].first)] = v;
+      const std::string key = axes[a].first.substr(axes[a].first.rfind('/') + 1);
+      name += (name.empty() ? "" : "_") + key + "=" + value_label(v);
+    }
+    r.name = name.empty() ? "run" : name;
+    try {
+      r.def = read_run(r.config);
+    } catch (const ConfigError& e) {
+      if (axes.empty()) throw;
+      throw ConfigError(e.path, std::string(e.what()).substr(e.path.size() + 2) + " (in run " + r.name + ")");
+    }
+    runs.push_back(std::move(r));
+    size_t a = 0;
+    for (; a < axes.size(); ++a) {
+      if (++index[a] < axes[a].second.size()) break;
+      index[a] = 0;
+    }
+    if (a == axes.size()) break;
+  }
+  std::map<std::string, int> seen;
+  for (const CampaignRun& r : runs)
+    if (seen[r.name]++) throw ConfigError("/sweep", "two runs share the name " + r.name + " (repeated values?)");
+  return runs;
+}
+
+int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
+                 const CampaignOptions& opt) {
+  fs::create_directories(dir);
+  std::ofstream(fs::path(dir) / "campaign.json") << campaign.dump(2) << '\n';
+  std::vector<const CampaignRun*> todo;
+  for (const CampaignRun& r : runs) {
+    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config)) {
+      std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
+      continue;
+    }
+    todo.push_back(&r);
+  }
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, std::min<int>(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size())));
+  const bool single = jobs == 1;
+
+  auto run_one = [&](const CampaignRun& r, int threads) -> int {
+    omp_set_num_threads(threads);
+    auto progress = [&](const Progress& p) {
+      if (!opt.progress) return;
+      char eta[32] = "?";
+      if (p.seconds_left >= 0) std::snprintf(eta, sizeof eta, "%.0f s", p.seconds_left);
+      std::fprintf(stderr, single ? "\r%s | %s | eps_a %.4f | s1/s3 %.3f | %.0f steps/s | left %s   " : "%s | %s | eps_a %.4f | s1/s3 %.3f | %.0f steps/s | left %s\n",
+                   r.name.c_str(), p.stage.c_str(), p.eps_a, p.sigma_ratio, p.steps_per_s, eta);
+    };
+    try {
+      const RunSummary s = run_to_folder(r.def, r.config, (fs::path(dir) / r.name).string(), progress);
+      if (opt.progress && single) std::fputc('\n', stderr);
+      std::fprintf(stderr, "granlab: %s done: e0 %.3f, phi_max %.2f deg at eps_a %.3f, psi_max %.2f deg, I %.2g, kappa %.3g, %ld steps in %.1f s\n",
+                   r.name.c_str(), s.e0, s.phi_max_deg, s.eps_a_at_peak, s.psi_max_deg, s.inertial_number, s.kappa, s.steps, s.wall_seconds);
+      return 0;
+    } catch (const InstabilityError& e) {
+      std::fprintf(stderr, "\ngranlab: %s went unstable: %s\n", r.name.c_str(), e.what());
+      return 3;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "\ngranlab: %s failed: %s\n", r.name.c_str(), e.what());
+      return 1;
+    }
+  };
+
+  int status = 0;
+  if (single) {
+    for (const CampaignRun* r : todo) status = std::max(status, run_one(*r, cores));
+    return status;
+  }
+  // one process per run, `jobs` at a time, the cores shared between them
+  size_t next = 0;
+  int running = 0;
+  std::fflush(nullptr);
+  while (next < todo.size() || running > 0) {
+    while (running < jobs && next < todo.size()) {
+      const CampaignRun* r = todo[next++];
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error("cannot start a process for " + r->name);
+      if (pid == 0) {
+        const int rc = run_one(*r, std::max(1, cores / jobs));
+        std::fflush(nullptr);
+        _exit(rc);
+      }
+      ++running;
+    }
+    int wstatus = 0;
+    if (wait(&wstatus) > 0) {
+      --running;
+      const int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 1;
+      status = std::max(status, rc);
+    }
+  }
+  return status;
+}
+
+}  // namespace granlab

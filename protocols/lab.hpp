@@ -1,0 +1,71 @@
+// protocols/lab.hpp -- the laboratory: one run of a specimen through its stages.
+//
+// A stage reads as: while (!done) { servo/strain control of the walls; world.step();
+// record; }. The specimen is built by build_specimen (grain sizes from the grading,
+// shapes from the mix, random orientations, a loose cube of six walls), and every stage
+// writes macro records (analysis/macro.hpp); the shear stage also writes frames.
+#pragma once
+
+#include "../analysis/macro.hpp"
+#include "lab_config.hpp"
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+struct Specimen {
+  std::unique_ptr<World> world;
+  WallBox box;
+  double d50 = 0;          // m, median equivalent diameter of the grains built
+  double solid_volume = 0; // m^3
+};
+
+// Builds and finalizes the loose specimen of a run (deterministic for a seed).
+Specimen build_specimen(const RunDef& def);
+
+struct MacroRow {
+  int stage;
+  MacroState state;
+};
+
+struct RunSummary {
+  double e0 = 0;              // void ratio at the start of shearing
+  double phi_max_deg = 0;     // max mobilised friction angle, asin(max sin_phi)
+  double eps_a_at_peak = 0;
+  double psi_max_deg = 0;     // max dilatancy angle, sin psi = D / (2 + D), D = d eps_v / d eps_1
+  double final_void_ratio = 0;
+  long steps = 0;
+  double wall_seconds = 0;
+  double inertial_number = 0;  // mean over shearing
+  double kappa = 0;            // Kn / (p d50) at the shearing confinement
+  double mean_b = 0;           // measured, eps_a > 0.5 %
+  double max_sigma3_error = 0; // |sigma3 / target - 1|, eps_a > 0.5 %
+  double max_b_error = 0;      // |b - b_target| (true triaxial), eps_a > 0.5 %
+  double d50 = 0;
+};
+
+struct Progress {
+  std::string stage;
+  double eps_a = 0, sigma_ratio = 0, steps_per_s = 0, seconds_left = -1;
+  long step = 0;
+};
+
+// Runs every stage, records macro rows and frames through the callbacks, returns the
+// summary. Throws InstabilityError or std::runtime_error (a stage that cannot finish).
+struct RunCallbacks {
+  std::function<void(const MacroRow&)> record;
+  std::function<void(const World&)> frame;
+  std::function<void(const World&, const std::vector<Vec3>&)> shear_start;  // initial positions
+  std::function<void(const Progress&)> progress;
+};
+RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb);
+
+// The whole run into a folder: macro.csv, results.h5 (+ results.xmf), summary.json and
+// config.json; written to DIR.partial and renamed to DIR on success.
+RunSummary run_to_folder(const RunDef& def, const Json& config, const std::string& dir,
+                         const std::function<void(const Progress&)>& progress);
+
+}  // namespace granlab

@@ -1,0 +1,98 @@
+// protocols/lab_config.hpp -- one laboratory run (a specimen and its stages), read from
+// the campaign JSON into plain structs and validated once.
+//
+// {
+//   "material":      { linear or hertz_mindlin material, see protocols/scene.hpp },
+//   "wall_material": { ... } (default: the material with its friction),
+//   "global_damping": {"model": "local", "coefficient": 0.2},
+//   "time_step":     {"fraction": 0.33} | seconds,
+//   "specimen": {
+//     "particles": N,
+//     "templates": { NAME: {"spheres": [[x, y, z, r], ...]} },  // shapes; any size
+//     "mix": [ {"template": NAME, "fraction": f}, ... ],        // number fractions (sum 1)
+//     "grading": [[d, percent_finer], ...],  // d: equivalent-volume diameter of a clump (m);
+//                                            // sizes increasing, percent 0 -> 100, monotone
+//     "spacing": 1.05,                       // loose cube: lattice spacing / largest bounding diameter
+//     "seed": 1 },
+//   "stages": [ stage, ... ],
+//   "output": {"record_every": steps (200), "frames": number of frames over shearing (20)}
+// }
+// Stages:
+//   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
+//    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional)}
+//   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
+//   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
+//    "max_steps": N}
+//   {"type": "shear", "path": "true_triaxial" (with "b") | "triaxial_compression" |
+//    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
+//    bool) | "lateral_stress" (with "sigma2", "sigma3"),
+//    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N}
+// The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given.
+#pragma once
+
+#include "../engine/world.hpp"
+#include "json_reader.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+struct TemplateShare {
+  std::string name;
+  double fraction = 1;  // number fraction
+};
+
+struct SpecimenDef {
+  int particles = 0;
+  std::vector<std::pair<std::string, ClumpTemplate>> templates;  // shape (unit of its own)
+  std::vector<TemplateShare> mix;
+  std::vector<std::pair<double, double>> grading;  // (d m, percent finer)
+  double spacing = 1.05;
+  uint64_t seed = 1;
+};
+
+enum class StageType { compaction, relaxation, consolidation, shear };
+enum class ShearPath { true_triaxial, plane_strain, constant_volume, lateral_stress };
+
+struct StageDef {
+  StageType type = StageType::relaxation;
+  std::string label;             // "compaction", "shear b=0.5", ...
+  double stress = 0;             // Pa (compaction, consolidation)
+  double strain_rate = 0;        // 1/s (0: from inertial_number)
+  double inertial_number = 0;    // target I, used when strain_rate is 0
+  std::optional<double> friction;         // compaction
+  std::optional<std::pair<double, double>> void_ratio;  // compaction check
+  double tolerance = 0.005;      // consolidation
+  double max_unbalanced = 0.01;  // relaxation, consolidation
+  long max_steps = 2000000;
+  // shear
+  ShearPath path = ShearPath::true_triaxial;
+  double b = 0;
+  bool plane_strain = false;     // constant volume with eps2 = 0
+  std::optional<double> sigma2, sigma3;
+  double axial_strain = 0.2;
+};
+
+struct OutputDef {
+  long record_every = 200;
+  int frames = 20;
+};
+
+struct RunDef {
+  Material material;
+  Material wall_material;
+  WorldSettings settings;        // damping, gravity 0
+  double time_step_fraction = 0.33;  // used when time_step_seconds is 0
+  double time_step_seconds = 0;
+  SpecimenDef specimen;
+  std::vector<StageDef> stages;
+  OutputDef output;
+};
+
+// Reads and validates one run (a campaign with its sweep applied). ConfigError on any
+// bad value, with its JSON path.
+RunDef read_run(const Json& json);
+
+}  // namespace granlab

@@ -1,0 +1,30 @@
+#include "servo.hpp"
+
+#include <algorithm>
+
+namespace granlab {
+
+double wall_speed_for_rate(const World& w, const WallBox& box, int axis, double rate) {
+  return 0.5 * rate * box_lengths(w, box)[axis];
+}
+
+void set_axis_speed(World& w, const WallBox& box, int axis, double speed) {
+  w.walls[box.lo[axis]].velocity = speed;
+  w.walls[box.hi[axis]].velocity = -speed;
+}
+
+void ServoAxis::update(World& w, const WallBox& box, double target, double v_max) {
+  const Vec3 l = box_lengths(w, box);
+  const Vec3 s = wall_stresses(w, box);
+  const double area = l[(axis + 1) % 3] * l[(axis + 2) % 3];
+  int nc = 0;
+  for (const int wall : {box.lo[axis], box.hi[axis]})
+    for (const Contact& c : w.wall_contacts) nc += c.sub_b == static_cast<uint32_t>(wall) && c.touching;
+  const double kn = w.max_contact_stiffness();
+  const double g = alpha * area / (kn * std::max(nc, 1) * w.settings.dt);
+  const double err = target - s[axis];
+  v_integral = std::clamp(v_integral + beta * g * err, -v_max, v_max);
+  set_axis_speed(w, box, axis, std::clamp(v_integral + g * err, -v_max, v_max));
+}
+
+}  // namespace granlab
