@@ -2,7 +2,8 @@
 //
 // What it runs: two dense packings settled in a box by the shared specimen builder
 // (protocols/specimen.hpp): 2,300 four-sphere clumps and 20,000 spheres, compacted
-// isotropically to 100 kPa with frictionless grains, then friction 0.5 restored. Each
+// isotropically by the servo walls to within 5 % of 100 kPa with frictionless grains,
+// then settled for 2,000 steps with friction 0.5. Each
 // case then runs a fixed number of steps at 1 and at 2 OpenMP threads, three times
 // each, and prints one line per case and thread count with the median.
 //
@@ -73,9 +74,9 @@ World dense_packing(int n, bool clumps) {
   w.finalize();
   CompactionDef c;
   c.target_mean_stress = p;
-  c.strain_per_step = 1e-4;
+  c.strain_per_step = 2e-5;
   c.tolerance = 0.05;
-  c.max_unbalanced = 1.0;  // stress reached; the settling below stands in for equilibrium
+  c.max_unbalanced = 1.0;  // within 5 % of the stress; the settling below stands in for equilibrium
   const long csteps = compact_isotropic(w, c);
   std::fprintf(stderr, "compacted in %ld steps to p = %.4g Pa\n", csteps, wall_stresses(w, find_wall_box(w)).mean());
   for (int s = 0; s < 2000; ++s) w.step();  // settle with friction back on

@@ -196,7 +196,8 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       }
     } else if (s.type == StageType::consolidation) {
       const double cap = wall_speed_for_rate(w, box, 0, 1e-3 / (sp.d50 * std::sqrt(rho / s.stress)));
-      ServoAxis servo[3] = {{0}, {1}, {2}};
+      ServoAxis servo[3] = {{0, s.servo_alpha, s.servo_beta}, {1, s.servo_alpha, s.servo_beta},
+                            {2, s.servo_alpha, s.servo_beta}};
       for (;; ++n) {
         const Vec3 sig = wall_stresses(w, box);
         bool within = true;
@@ -221,8 +222,8 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       if (cb.shear_start) cb.shear_start(w, w.position);
       if (cb.frame) cb.frame(w);
       const double v_axial = 0.5 * rate_now * ref.lengths[0];
-      const double v_cap = 10 * v_axial;
-      ServoAxis servo2{1}, servo3{2};
+      const double v_cap = def.servo.speed_factor * v_axial;
+      ServoAxis servo2{1, def.servo.alpha, def.servo.beta}, servo3{2, def.servo.alpha, def.servo.beta};
       const int frames = def.output.frames;
       int next_frame = 1;
       double i_sum = 0;

@@ -93,8 +93,10 @@ StageDef read_stage(const JsonNode& n) {
     s.type = StageType::relaxation;
     s.max_unbalanced = n.number_in("max_unbalanced", 0.01, 0, 1, true);
   } else if (type == "consolidation") {
-    n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "max_steps"});
+    n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "alpha", "beta", "max_steps"});
     s.type = StageType::consolidation;
+    s.servo_alpha = n.number_in("alpha", 0.2, 0, 10, true);
+    s.servo_beta = n.number_in("beta", 0, 0, 1);
     s.stress = n.number_in("stress", 0, 0, 1e12, true);
     if (!n.has("stress")) throw ConfigError(n.child_path("stress"), "required key is missing");
     s.tolerance = n.number_in("tolerance", 0.005, 0, 1, true);
@@ -149,7 +151,7 @@ StageDef read_stage(const JsonNode& n) {
 RunDef read_run(const Json& json) {
   const JsonNode root(json, "");
   root.allow_only({"name", "description", "material", "wall_material", "global_damping", "time_step",
-                   "specimen", "stages", "output", "sweep"});
+                   "specimen", "stages", "servo", "output", "sweep"});
   RunDef r;
   r.material = read_material(root.at("material"), "grain");
   if (root.has("wall_material")) {
@@ -184,6 +186,13 @@ RunDef read_run(const Json& json) {
       if (sheared) throw ConfigError(stages.child_path(i), "one shear stage per run (sweep for more)");
       sheared = true;
     }
+  }
+  if (root.has("servo")) {
+    const JsonNode sv = root.at("servo");
+    sv.allow_only({"alpha", "beta", "speed_factor"});
+    r.servo.alpha = sv.number_in("alpha", 0.8, 0, 10, true);
+    r.servo.beta = sv.number_in("beta", 0.1, 0, 1);
+    r.servo.speed_factor = sv.number_in("speed_factor", 10, 0, 1e6, true);
   }
   if (root.has("output")) {
     const JsonNode o = root.at("output");

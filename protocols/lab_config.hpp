@@ -15,6 +15,7 @@
 //     "spacing": 1.05,                       // loose cube: lattice spacing / largest bounding diameter
 //     "seed": 1 },
 //   "stages": [ stage, ... ],
+//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10},
 //   "output": {"record_every": steps (200), "frames": number of frames over shearing (20)}
 // }
 // Stages:
@@ -22,7 +23,7 @@
 //    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
 //   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
-//    "max_steps": N}
+//    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
 //   {"type": "shear", "path": "true_triaxial" (with "b") | "triaxial_compression" |
 //    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
 //    bool) | "lateral_stress" (with "sigma2", "sigma3"),
@@ -65,6 +66,8 @@ struct StageDef {
   std::optional<double> friction;         // compaction
   std::optional<std::pair<double, double>> void_ratio;  // compaction check
   double tolerance = 0.005;      // consolidation
+  double servo_alpha = 0.2;      // consolidation servo: proportional factor (no overshoot on a step)
+  double servo_beta = 0;         // consolidation servo: integral factor
   double max_unbalanced = 0.01;  // relaxation, consolidation
   long max_steps = 2000000;
   // shear
@@ -73,6 +76,14 @@ struct StageDef {
   bool plane_strain = false;     // constant volume with eps2 = 0
   std::optional<double> sigma2, sigma3;
   double axial_strain = 0.2;
+};
+
+// Servo of the stress-controlled walls while shearing (protocols/servo.hpp); the
+// consolidation stage has its own, gentler gains.
+struct ServoDef {
+  double alpha = 0.8;         // proportional relaxation factor
+  double beta = 0.1;          // integral factor per step
+  double speed_factor = 10;   // lateral wall speed cap, in axial wall speeds (shearing)
 };
 
 struct OutputDef {
@@ -88,6 +99,7 @@ struct RunDef {
   double time_step_seconds = 0;
   SpecimenDef specimen;
   std::vector<StageDef> stages;
+  ServoDef servo;
   OutputDef output;
 };
 

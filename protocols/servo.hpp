@@ -16,8 +16,8 @@ namespace granlab {
 
 struct ServoAxis {
   int axis = 0;
-  double alpha = 0.5;   // proportional relaxation factor
-  double beta = 0.002;  // integral factor per step
+  double alpha = 0.8;   // proportional relaxation factor
+  double beta = 0.1;    // integral factor per step (defaults from the tracking study in tests/test_lab.cpp)
   double v_integral = 0;  // m/s, the integral part (state)
   // Sets the two walls' velocities to bring the axis stress to `target`; v_max in m/s.
   void update(World& w, const WallBox& box, double target, double v_max);

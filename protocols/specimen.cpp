@@ -66,6 +66,16 @@ long compact_isotropic(World& world, const CompactionDef& def) {
   for (; steps < def.max_steps; ++steps) {
     const Vec3 s = wall_stresses(world, box);
     const Vec3 l = box_lengths(world, box);
+    if (!def.servo) {
+      if (s.mean() >= def.target_mean_stress) break;
+      for (int k = 0; k < 3; ++k) {
+        const double v = 0.5 * def.strain_per_step * l[k] / dt;
+        world.walls[box.lo[k]].velocity = v;
+        world.walls[box.hi[k]].velocity = -v;
+      }
+      world.step();
+      continue;
+    }
     bool within = true;
     for (int k = 0; k < 3; ++k) within = within && std::abs(s[k] - def.target_mean_stress) < def.tolerance * def.target_mean_stress;
     if (within && steps % 20 == 0 && unbalanced_force_index(world) < def.max_unbalanced) break;

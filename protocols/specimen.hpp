@@ -51,6 +51,7 @@ struct CompactionDef {
   double tolerance = 0.01;          // done when every wall stress is within this fraction
   double max_unbalanced = 0.01;     // ... and the unbalanced force index is below this
   double gain = 0.5;                // servo relaxation factor alpha (design.md "Servo control")
+  bool servo = true;                // false: walls at the capped speed until the mean stress passes the target
   long max_steps = 2000000;
 };
 

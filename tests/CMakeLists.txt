@@ -10,7 +10,8 @@ add_executable(granlab_tests
   test_energy_box.cpp
   test_history_rebuild.cpp
   test_determinism.cpp
-  test_scene.cpp)
+  test_scene.cpp
+  test_lab.cpp)
 target_link_libraries(granlab_tests PRIVATE granlab_protocols Catch2::Catch2)
 target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
