@@ -1,19 +1,17 @@
 // benchmarks/bench_engine.cpp -- the engine's speed on dense packings.
 //
-// What it runs: two dense packings settled in a box by the shared specimen builder
-// (protocols/specimen.hpp): 2,300 four-sphere clumps and 20,000 spheres, compacted
-// isotropically by the servo walls to within 5 % of 100 kPa with frictionless grains,
-// then settled for 2,000 steps with friction 0.5. Each
+// What it runs: two dense packings built by the laboratory's own specimen builder and
+// stages (protocols/lab.hpp): 2,300 four-sphere clumps and 20,000 spheres, consolidated
+// between servo walls to 100 kPa, interparticle friction 0.5. Each
 // case then runs a fixed number of steps at 1 and at 2 OpenMP threads, three times
 // each, and prints one line per case and thread count with the median.
 //
-// How: build/benchmarks/bench_engine [--quick]   (about 2 minutes on 2 cores)
+// How: build/benchmarks/bench_engine [--quick]   (about 8 minutes on 2 cores, preparation included)
 //
 // Columns: case, threads, bodies, sub_spheres, contacts (touching), steps, seconds
 // (median), steps_per_s, sub_sphere_steps_per_s, world_bytes_per_sub (World arrays,
 // contacts included), peak_rss_mb (whole process), speedup (vs 1 thread).
-#include "analysis/wall_stress.hpp"
-#include "protocols/specimen.hpp"
+#include "protocols/lab.hpp"
 
 #include <omp.h>
 
@@ -36,52 +34,31 @@ double peak_rss_mb() {
   return 0;
 }
 
-// Packing of `n` bodies of one template, with kappa = Kn / (p d) = 1e4 at p = 100 kPa.
+// A dense packing of `n` grains (d = 1.6-2.4 mm), kappa = Kn / (p d50) = 1e4 at
+// p = 100 kPa, built by the laboratory itself: loose cube, compaction at I = 1e-2 with
+// frictionless grains, servo consolidation to 100 kPa (Iuf < 0.05), friction 0.5.
 World dense_packing(int n, bool clumps) {
-  World w;
-  const double r = 1e-3, p = 1e5;
-  Material m;
-  m.name = "grain";
-  m.kn = 1e4 * p * 2 * r;
-  m.ks = 0.65 * m.kn;
-  m.friction = 0.5;
-  m.damping_ratio = 0.1;
-  const int mat = w.add_material(m);
-  Material wm = m;
-  wm.name = "wall";
-  wm.friction = 0;
-  const int wall = w.add_material(wm);
-  int t;
-  if (clumps) {
-    // four spheres on the corners of a regular tetrahedron of edge r (a compact grain)
-    const double a = r / std::sqrt(8.0);
-    t = w.add_template(make_clump_template(
-        "tetra4", {{Vec3(a, a, a), 0.7 * r}, {Vec3(a, -a, -a), 0.7 * r}, {Vec3(-a, a, -a), 0.7 * r}, {Vec3(-a, -a, a), 0.7 * r}}));
-  } else {
-    t = w.add_template(make_clump_template("sphere", {{Vec3::Zero(), r}}));
-  }
-  LooseSpecimenDef def;
-  def.bodies = n;
-  def.templates = {t};
-  def.material = mat;
-  def.wall_material = wall;
-  def.spacing_factor = 1.02;
-  def.jitter = 0.5;
-  add_loose_specimen(w, def);
-  w.settings.damping = GlobalDamping::local;
-  w.settings.damping_coefficient = 0.7;
-  w.settings.dt = w.critical_time_step(0.33);
-  w.finalize();
-  CompactionDef c;
-  c.target_mean_stress = p;
-  c.strain_per_step = 2e-5;
-  c.tolerance = 0.05;
-  c.max_unbalanced = 1.0;  // within 5 % of the stress; the settling below stands in for equilibrium
-  const long csteps = compact_isotropic(w, c);
-  std::fprintf(stderr, "compacted in %ld steps to p = %.4g Pa\n", csteps, wall_stresses(w, find_wall_box(w)).mean());
-  for (int s = 0; s < 2000; ++s) w.step();  // settle with friction back on
-  w.settings.damping_coefficient = 0.2;
-  return w;
+  std::string cfg = R"({
+    "material": {"model": "linear", "density": 2650, "kn": 2.0e6, "ks": 1.3e6, "friction": 0.5, "damping_ratio": 0.1},
+    "wall_material": {"model": "linear", "kn": 2.0e6, "ks": 1.3e6, "friction": 0.0, "damping_ratio": 0.1},
+    "global_damping": {"model": "local", "coefficient": 0.1},
+    "specimen": {"particles": NUMBER, "templates": {"grain": {"spheres": SPHERES}},
+                 "grading": [[0.0016, 0], [0.0024, 100]], "seed": 1},
+    "stages": [
+      {"type": "compaction", "stress": 1.0e5, "inertial_number": 1.0e-2, "friction": 0.0},
+      {"type": "consolidation", "stress": 1.0e5, "tolerance": 0.01, "max_unbalanced": 0.05}
+    ]
+  })";
+  cfg.replace(cfg.find("NUMBER"), 6, std::to_string(n));
+  cfg.replace(cfg.find("SPHERES"), 7,
+              clumps ? "[[0, 0, 0, 0.5], [0.55, 0, 0, 0.45], [0.27, 0.47, 0, 0.42], [0.27, 0.16, 0.45, 0.38]]"
+                     : "[[0, 0, 0, 0.5]]");
+  const RunDef def = read_run(Json::parse(cfg));
+  Specimen sp = build_specimen(def);
+  const RunSummary s = run_stages(def, sp, {});
+  std::fprintf(stderr, "prepared %d %s in %ld steps (%.0f s), e = %.3f\n", n, clumps ? "clumps" : "spheres", s.steps,
+               s.wall_seconds, s.final_void_ratio);
+  return std::move(*sp.world);
 }
 
 void run_case(const char* name, const World& prepared, int steps) {

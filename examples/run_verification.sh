@@ -19,7 +19,7 @@ done
 
 gnuplot <<GP
 set datafile separator ','
-set terminal pngcairo size 900,600
+set terminal pngcairo size 900,600 noenhanced
 set output '$out/chung_ooi_test2.png'
 set title 'Chung & Ooi test 2: aluminium sphere (R = 0.1 m) on a rigid plane at 0.2 m/s'
 set xlabel 'time (us)'; set ylabel 'normal force on the wall (kN)'

@@ -157,7 +157,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
   for (stage_index = 0; stage_index < static_cast<int>(def.stages.size()); ++stage_index) {
     const StageDef& s = def.stages[stage_index];
     long n = 0;
-    record();
+    if (s.type != StageType::shear) record();  // the shear stage records after its new reference
     if (s.type == StageType::compaction) {
       std::vector<double> friction(w.pair_params.size());
       for (size_t p = 0; p < friction.size(); ++p) {
@@ -219,6 +219,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       sum.e0 = void_ratio(w, box, sp.solid_volume);
       sum.kappa = kn / (sigma3 * sp.d50);
       for (Vec3& r : w.rotation_accum) r.setZero();
+      record();
       if (cb.shear_start) cb.shear_start(w, w.position);
       if (cb.frame) cb.frame(w);
       const double v_axial = 0.5 * rate_now * ref.lengths[0];
