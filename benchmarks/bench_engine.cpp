@@ -76,8 +76,8 @@ void run_case(const char* name, const World& prepared, int steps) {
       for (int s = 0; s < steps; ++s) w.step();
       times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (rep == 2)
-        std::fprintf(stderr, "  %s threads=%d phases (s): neighbours %.3f forces %.3f gather %.3f integrate %.3f, rebuilds %llu\n",
-                     name, threads, w.timers.neighbours, w.timers.forces, w.timers.gather, w.timers.integrate,
+        std::fprintf(stderr, "  %s threads=%d phases (s): neighbours %.3f forces %.3f bodies %.3f, rebuilds %llu\n",
+                     name, threads, w.timers.neighbours, w.timers.forces, w.timers.bodies,
                      (unsigned long long)(w.rebuild_count - rebuilds0));
       touching = 0;
       for (const Contact& c : w.contacts) touching += c.touching;

@@ -24,11 +24,16 @@ double seconds_since(Clock::time_point t0) {
 
 // Per-block energy increments of the integration pass.
 struct IntegrationWork {
-  double damping = 0, gravity = 0;
+  double damping = 0, gravity = 0;      // global damping dissipation, gravity work
+  double friction = 0, contact_damping = 0;  // contact dissipation gathered this step
+  double max_displacement = 0;          // largest sub-sphere displacement since the rebuild
   bool finite = true;
   IntegrationWork& operator+=(const IntegrationWork& o) {
     damping += o.damping;
     gravity += o.gravity;
+    friction += o.friction;
+    contact_damping += o.contact_damping;
+    max_displacement = std::max(max_displacement, o.max_displacement);
     finite = finite && o.finite;
     return *this;
   }
@@ -37,18 +42,23 @@ struct IntegrationWork {
 // Rotation of a body-frame angular momentum and the orientation about principal axis k
 // by the angle the free rotor turns in time h (one factor of the symplectic splitting of
 // Dullweber, Leimkuhler & McLachlan 1997).
+// sin and cos of a (half) rotation angle: Taylor series to x^8 below 1e-2 (error below
+// 1e-19, under double rounding), else libm. Rotations per step are tiny in quasi-static runs.
+inline void small_sincos(double x, double& s, double& c) {
+  if (std::abs(x) < 1e-2) {
+    const double x2 = x * x;
+    s = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42)));
+    c = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
+  } else {
+    s = std::sin(x);
+    c = std::cos(x);
+  }
+}
+
 inline void rotate_about_axis(int k, double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
   const double half = 0.5 * h * l_body[k] * inv_inertia[k];
-  // sin and cos of the half angle: Taylor to x^7 below 1e-2 (error < 1e-19), else libm
   double sh, ch;
-  if (std::abs(half) < 1e-2) {
-    const double x2 = half * half;
-    sh = half * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42)));
-    ch = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
-  } else {
-    sh = std::sin(half);
-    ch = std::cos(half);
-  }
+  small_sincos(half, sh, ch);
   const double c = 1 - 2 * sh * sh, s = 2 * sh * ch;  // the full angle
   const int i = (k + 1) % 3, j = (k + 2) % 3;
   // the body turns by +theta about e_k, so its momentum seen from the body turns by -theta
@@ -198,16 +208,11 @@ void World::update_sub_positions() {
 
 bool World::needs_rebuild() const {
   if (settings.rebuild_every_step) return true;
-  const int n = body_count();
-  double dmax = 0;
-#pragma omp parallel for schedule(static) reduction(max : dmax)
-  for (int i = 0; i < n; ++i) {
-    const double d = (position[i] - ref_position_[i]).norm() + body_reach_[i] * turn_since_rebuild_[i];
-    dmax = std::max(dmax, d);
-  }
+  // max_displacement_ (found while moving the bodies) bounds every sub-sphere's travel
+  // since the last rebuild: centroid travel plus reach times the angle turned
   double wmax = 0;
   for (size_t w = 0; w < walls.size(); ++w) wmax = std::max(wmax, std::abs(walls[w].position - wall_ref_[w]));
-  return 2 * dmax > settings.skin || dmax + wmax > settings.skin;
+  return 2 * max_displacement_ > settings.skin || max_displacement_ + wmax > settings.skin;
 }
 
 void World::rebuild_neighbours() {
@@ -364,6 +369,7 @@ void World::rebuild_neighbours() {
 
   ref_position_ = position;
   turn_since_rebuild_.assign(n, 0.0);
+  max_displacement_ = 0;
   wall_ref_.resize(walls.size());
   for (size_t w = 0; w < walls.size(); ++w) wall_ref_[w] = walls[w].position;
 }
@@ -457,55 +463,44 @@ void World::compute_contact_forces() {
   }
 }
 
-void World::sum_onto_bodies() {
-  const int n = body_count();
-  struct GatherWork {
-    double friction = 0, damping = 0;
-  };
-  std::vector<GatherWork> part((n + kReductionBlock - 1) / kReductionBlock);
-  for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
-    GatherWork work;
-    for (size_t i = begin; i < end; ++i) {
-      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      double fric = 0, damp = 0;
-      int touching = 0;
-      for (uint32_t e = body_contact_start_[i]; e < body_contact_start_[i + 1]; ++e) {
-        const uint32_t entry = body_contact_entry_[e];
-        const ContactLoad& c = loads[entry >> 1];
-        if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;  // apart
-        const Vec3 fc = (entry & 1u) ? c.force : Vec3(-c.force);
-        f += fc;
-        t += (c.point - position[i]).cross(fc);
-        fric += 0.5 * c.friction_work;
-        damp += 0.5 * c.damping_work;
-        ++touching;
-      }
-      for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
-        const ContactLoad& c = wall_loads[k];
-        if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
-        f += c.force;
-        t += (c.point - position[i]).cross(c.force);
-        fric += c.friction_work;
-        damp += c.damping_work;
-        ++touching;
-      }
-      force[i] = f;
-      torque[i] = t;
-      friction_dissipated[i] += fric;
-      contact_count[i] = touching;
-      work.friction += fric;
-      work.damping += damp;
-    }
-    part[block] = work;
-  });
-  // block sums added in block order: the same total for any thread count
-  for (const GatherWork& w : part) {
-    energy.friction += w.friction;
-    energy.contact_damping += w.damping;
+// Sum of the contact forces and moments on body i, in the fixed order of its contact
+// index (sum onto clumps, seed 004 eq. 7-11); returns the body's share of this step's
+// slip and dashpot dissipation.
+inline void World::gather_body(size_t i, double& friction_work, double& damping_work) {
+  Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+  double fric = 0, damp = 0;
+  int touching = 0;
+  for (uint32_t e = body_contact_start_[i]; e < body_contact_start_[i + 1]; ++e) {
+    const uint32_t entry = body_contact_entry_[e];
+    const ContactLoad& c = loads[entry >> 1];
+    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;  // apart
+    const Vec3 fc = (entry & 1u) ? c.force : Vec3(-c.force);
+    f += fc;
+    t += (c.point - position[i]).cross(fc);
+    fric += 0.5 * c.friction_work;
+    damp += 0.5 * c.damping_work;
+    ++touching;
   }
+  for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
+    const ContactLoad& c = wall_loads[k];
+    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
+    f += c.force;
+    t += (c.point - position[i]).cross(c.force);
+    fric += c.friction_work;
+    damp += c.damping_work;
+    ++touching;
+  }
+  force[i] = f;
+  torque[i] = t;
+  friction_dissipated[i] += fric;
+  contact_count[i] = touching;
+  friction_work += fric;
+  damping_work += damp;
 }
 
-void World::integrate() {
+// Gathers each body's contact forces and advances it (one pass over the bodies: the
+// forces are summed and used while the body's data is in cache).
+void World::move_bodies() {
   const int n = body_count();
   const double dt = settings.dt;
   const Vec3 g = settings.gravity;
@@ -515,6 +510,7 @@ void World::integrate() {
   for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
     IntegrationWork work;
     for (size_t i = begin; i < end; ++i) {
+      gather_body(i, work.friction, work.contact_damping);
       const double m = mass[i];
       const Vec3 v_old = velocity[i];
       const Vec3 w_old = ang_velocity[i];
@@ -540,11 +536,17 @@ void World::integrate() {
       const Vec3 inv_i = inertia[i].cwiseInverse();
       Quat q = orientation[i];
       Vec3 w_new;
-      if (inertia[i][0] == inertia[i][1] && inertia[i][1] == inertia[i][2]) {
+      const bool isotropic = inertia[i][0] == inertia[i][1] && inertia[i][1] == inertia[i][2];
+      if (isotropic) {
         // sphere (isotropic inertia): omega is parallel to L, one exact rotation
         w_new = l_new * inv_i[0];
-        const double angle = w_new.norm() * dt;
-        if (angle > 0) q = Quat(Eigen::AngleAxisd(angle, w_new / w_new.norm())) * q;
+        const double rate = w_new.norm();
+        if (rate > 0) {
+          double sh, ch;
+          small_sincos(0.5 * rate * dt, sh, ch);
+          const Vec3 v = w_new * (sh / rate);
+          q = Quat(ch, v.x(), v.y(), v.z()) * q;
+        }
       } else {
         // free rigid-body rotation by the symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2)
         Vec3 lb = q.conjugate() * l_new;
@@ -561,17 +563,27 @@ void World::integrate() {
       work.damping -= (f_damp.dot(0.5 * (v_old + v_new)) + t_damp.dot(0.5 * (w_old + w_new))) * dt;
       rotation_accum[i] += w_new * dt;
       turn_since_rebuild_[i] += w_new.norm() * dt;
+      work.max_displacement = std::max(work.max_displacement, (position[i] - ref_position_[i]).norm() +
+                                                                  body_reach_[i] * turn_since_rebuild_[i]);
       work.finite = work.finite && position[i].allFinite() && v_new.allFinite() && w_new.allFinite();
 
       const uint32_t s0 = first_sub[i];
       const uint32_t s1 = static_cast<int>(i) + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
-      for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + q * sub_offset[s];
+      if (s1 == s0 + 1 && body_reach_[i] == 0) {
+        sub_position[s0] = position[i];  // a sphere: its one sub-sphere sits at the centroid
+      } else {
+        const Eigen::Matrix3d r = q.toRotationMatrix();
+        for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + r * sub_offset[s];
+      }
     }
     part[block] = work;
   });
   const IntegrationWork total = ordered_sum(part, IntegrationWork{});
   energy.global_damping += total.damping;
   energy.gravity_work += total.gravity;
+  energy.friction += total.friction;
+  energy.contact_damping += total.contact_damping;
+  max_displacement_ = total.max_displacement;
   for (Wall& w : walls) w.position += w.velocity * dt;
   if (!total.finite) {
     for (int i = 0; i < n; ++i)
@@ -620,12 +632,8 @@ void World::step() {
   check_health();
 
   t0 = Clock::now();
-  sum_onto_bodies();
-  timers.gather += seconds_since(t0);
-
-  t0 = Clock::now();
-  integrate();
-  timers.integrate += seconds_since(t0);
+  move_bodies();
+  timers.bodies += seconds_since(t0);
   time += settings.dt;
   ++step_count;
 }

@@ -1,7 +1,7 @@
 // engine/world.hpp -- a world of rigid multi-sphere clumps between rigid planar walls.
 //
 // The world knows nothing of soil tests. `step()` advances it by one time step:
-//   update_neighbours -> contact_forces -> sum_onto_bodies -> integrate
+//   update_neighbours -> contact_forces -> move_bodies (sum onto clumps, then integrate)
 // Walls move with the velocity their owner (a protocol) gives them; the engine reports
 // the force the particles exert on each wall.
 #pragma once
@@ -172,7 +172,9 @@ class World {
 
   // Per-phase wall-clock seconds, accumulated (see print_timers in protocols).
   struct Timers {
-    double neighbours = 0, forces = 0, gather = 0, integrate = 0;
+    double neighbours = 0;  // displacement check and rebuilds of the neighbour list
+    double forces = 0;      // contact forces (pairs and walls), wall forces
+    double bodies = 0;      // force gather onto the clumps and integration
   } timers;
 
  private:
@@ -188,12 +190,13 @@ class World {
   std::vector<uint32_t> body_contact_entry_;  // (contact index << 1) | (is_b ? 1 : 0)
   std::vector<uint32_t> body_wall_start_;
   double max_overlap_ratio_seen_ = 0;
+  double max_displacement_ = 0;        // m, bound on sub-sphere travel since the rebuild
 
   void rebuild_neighbours();
   bool needs_rebuild() const;
   void compute_contact_forces();
-  void sum_onto_bodies();
-  void integrate();
+  void gather_body(size_t i, double& friction_work, double& damping_work);
+  void move_bodies();
   void update_sub_positions();
   void check_health() const;
 };

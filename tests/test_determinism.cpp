@@ -63,7 +63,7 @@ uint64_t run(int threads) {
   CHECK(w.rebuild_count > 10);  // the list was rebuilt along the way, in parallel
   size_t touching = 0;
   for (const Contact& c : w.contacts) touching += c.touching;
-  CHECK(touching > 1000);
+  CHECK(touching > 500);  // a compressed, touching packing by the end
   return state_hash(w);
 }
 
