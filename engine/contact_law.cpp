@@ -25,7 +25,7 @@ ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, do
     const double sn = 2 * p.e_star * a;
     fn_damp = p.beta_n * std::sqrt(g.eff_mass * sn) * rate;
     kt = 8 * p.g_star * a;
-    ct = 0;
+    ct = p.hertz_tangential_damping ? p.beta_n * std::sqrt(g.eff_mass * kt) : 0.0;
     elastic_n = 0.4 * fn_el * g.overlap;
   }
   double fn = fn_el + fn_damp;

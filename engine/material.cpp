@@ -52,6 +52,7 @@ ContactParams pair_params(const Material& a, const Material& b) {
     p.e_star = 1 / cn;
     p.g_star = 1 / ct;
     p.restitution = mean_over_deformable(a, b, a.restitution, b.restitution);
+    p.hertz_tangential_damping = (a.rigid || a.tangential_damping) && (b.rigid || b.tangential_damping);
     p.beta_n = hertz_beta_for_restitution(p.restitution, p.tension_cutoff);
   }
   return p;

@@ -6,7 +6,12 @@
 //                  Cn = 2 * damping_ratio * sqrt(m_eff * Kn)      (dashpot, fraction of critical)
 //   hertz_mindlin  Fn = 4/3 E* sqrt(R* overlap) overlap + beta_n sqrt(m_eff Sn) overlap_rate
 //                  Sn = 2 E* sqrt(R* overlap),  Kt = 8 G* sqrt(R* overlap)  (Mindlin, no-slip)
-//                  dFt = -Kt * v_t * dt, |Ft| <= mu * Fn
+//                  dFt = -Kt * v_t * dt, Ft = spring - beta_n sqrt(m_eff Kt) v_t,
+//                  |Ft| <= mu * Fn (the tangential dashpot, Tsuji et al. 1992, on by default:
+//                  without it the normal dashpot carries force at first touch before the
+//                  Mindlin spring can mobilise friction, and a heavily damped impact near
+//                  the sliding threshold recovers 4-10 % too much tangential velocity,
+//                  Chung & Ooi test 6)
 //                  beta_n is solved once so that a free binary impact rebounds with the
 //                  material's coefficient of restitution e exactly (the dimensionless
 //                  Hertz-dashpot equation has a velocity-independent restitution).
@@ -35,6 +40,7 @@ struct Material {
   double restitution = 1.0;     // -, Hertz-Mindlin: normal coefficient of restitution
   bool rigid = false;           // walls: infinitely stiff, they add no compliance
   bool tension_cutoff = true;   // normal force clipped at zero
+  bool tangential_damping = true;  // Hertz-Mindlin: tangential dashpot with the normal's beta
 };
 
 // Parameters of a contact between two materials, after the mixing rules:
@@ -55,6 +61,7 @@ struct ContactParams {
   double beta_n = 0;            // Hertz dashpot coefficient solved from restitution
   double restitution = 1;
   bool tension_cutoff = true;
+  bool hertz_tangential_damping = true;
 };
 
 // Throws std::invalid_argument when the two materials use different contact laws.

@@ -7,7 +7,7 @@ namespace granlab {
 Material read_material(const JsonNode& node, const std::string& name) {
   node.allow_only({"model", "density", "friction", "kn", "ks", "damping_ratio",
                    "tangential_damping_ratio", "young", "poisson", "restitution", "rigid",
-                   "tension_cutoff"});
+                   "tension_cutoff", "tangential_damping"});
   Material m;
   m.name = name;
   const std::string model = node.choice("model", "linear", {"linear", "hertz_mindlin"});
@@ -17,7 +17,7 @@ Material read_material(const JsonNode& node, const std::string& name) {
   m.rigid = node.boolean("rigid", false);
   m.tension_cutoff = node.boolean("tension_cutoff", true);
   if (m.model == ContactModel::linear) {
-    for (const char* k : {"young", "poisson", "restitution"})
+    for (const char* k : {"young", "poisson", "restitution", "tangential_damping"})
       if (node.has(k)) throw ConfigError(node.child_path(k), "is a hertz_mindlin parameter; this material is linear");
     m.kn = node.number_in("kn", m.kn, 0, 1e300, true);
     m.ks = node.number_in("ks", m.ks, 0, 1e300);
@@ -29,6 +29,7 @@ Material read_material(const JsonNode& node, const std::string& name) {
     m.young = node.number_in("young", m.young, 0, 1e300, true);
     m.poisson = node.number_in("poisson", m.poisson, -1, 0.5, true, true);
     m.restitution = node.number_in("restitution", 1.0, 0, 1, true);
+    m.tangential_damping = node.boolean("tangential_damping", true);
     m.damping_ratio = 0;
   }
   return m;

@@ -6,7 +6,8 @@
 //       "density": kg/m^3 (2650), "friction": mu (0.5),
 //       linear:        "kn": N/m (2e10), "ks": N/m (1.3e10), "damping_ratio": (0.1),
 //                      "tangential_damping_ratio": (0)
-//       hertz_mindlin: "young": Pa, "poisson": -, "restitution": (1)
+//       hertz_mindlin: "young": Pa, "poisson": -, "restitution": (1),
+//                      "tangential_damping": true (Tsuji tangential dashpot)
 //       "rigid": false (walls: no compliance), "tension_cutoff": true } },
 //   "templates": { NAME: { "spheres": [[x, y, z, r], ...] } },   // metres, any frame
 //   "bodies": [ { "template": NAME, "material": NAME, "position": [x, y, z],

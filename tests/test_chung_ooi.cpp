@@ -174,9 +174,8 @@ TEST_CASE("Chung & Ooi test 6: constant normal velocity, varying initial spin", 
     const Inputs in = inputs_for(6, mat);
     const double vn = 0.2;
     const Material ball = hertz(in, 0.4, 0.5);
-    // x = 3 (1.4 times the threshold 2.1) sits 4 % above the limit: the sphere sticks at
-    // the end of the heavily damped contact; the gross-sliding limit holds from x = 4
-    for (double x : {4.0, 5.0, 6.0, 6.1057}) {
+    // every sliding row of the reference table, down to 1.2 times the threshold x = 2.1
+    for (double x : {2.5, 3.0, 4.0, 5.0, 6.0, 6.1057}) {
       // spin only: the contact point slides at x V_n while the centroid has no tangential speed
       const Rebound b = oblique_impact(ball, in.radius, vn, 0, -x * vn / in.radius);
       const double contact_vt = b.v.x() - in.radius * b.w.y();
@@ -185,3 +184,17 @@ TEST_CASE("Chung & Ooi test 6: constant normal velocity, varying initial spin", 
     }
   }
 }
+
+TEST_CASE("without the tangential dashpot a damped impact near the sliding threshold keeps too much slip",
+          "[chung_ooi][hertz]") {
+  const Inputs in = inputs_for(6, "aluminium alloy");
+  Material ball = hertz(in, 0.4, 0.5);
+  ball.tangential_damping = false;
+  const double vn = 0.2, x = 2.5;
+  const Rebound b = oblique_impact(ball, in.radius, vn, 0, -x * vn / in.radius);
+  const double tan_recoil = (b.v.x() - in.radius * b.w.y()) / b.v.z();
+  // the normal dashpot carries force from first touch while the Mindlin spring starts at
+  // zero: about 2 % of the friction impulse is missing, +10 % on the recoil tangent here
+  CHECK(tan_recoil > 1.05 * (x - 2.1) / 0.5);
+}
+
