@@ -145,7 +145,7 @@ TEST_CASE("true triaxial shearing at b = 0.5 holds b and sigma3", "[lab][servo]"
   CHECK(s.inertial_number <= 1.05e-3);
 }
 
-TEST_CASE("plane strain keeps eps2 = 0 and measures b; constant volume keeps V", "[lab]") {
+TEST_CASE("plane strain keeps eps2 = 0 and measures b, constant volume keeps V", "[lab]") {
   for (const char* path : {R"({"type": "shear", "path": "plane_strain", "inertial_number": 1e-3, "axial_strain": 0.01})",
                            R"({"type": "shear", "path": "constant_volume", "plane_strain": true, "inertial_number": 1e-3, "axial_strain": 0.01})"}) {
     const RunDef def = read_run(small_run(path));
