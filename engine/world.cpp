@@ -72,6 +72,17 @@ inline void rotate_about_axis(int k, double h, const Vec3& inv_inertia, Vec3& l_
 
 }  // namespace
 
+std::vector<std::pair<size_t, size_t>> World::meeting_materials() const {
+  std::vector<char> on_body(materials.size(), 0), on_wall(materials.size(), 0);
+  for (int m : body_material) on_body[m] = 1;
+  for (const Wall& w : walls) on_wall[w.material] = 1;
+  std::vector<std::pair<size_t, size_t>> pairs;
+  for (size_t a = 0; a < materials.size(); ++a)
+    for (size_t b = a; b < materials.size(); ++b)
+      if ((on_body[a] && (on_body[b] || on_wall[b])) || (on_body[b] && on_wall[a])) pairs.emplace_back(a, b);
+  return pairs;
+}
+
 int World::add_material(const Material& m) {
   if (finalized_) throw std::logic_error("add_material after finalize");
   materials.push_back(m);
@@ -138,16 +149,11 @@ int World::add_wall(const Wall& w) {
 void World::finalize() {
   if (materials.empty()) throw std::invalid_argument("the world has no material");
   const size_t nm = materials.size();
-  // pairs that can meet: a body material with a body or wall material
-  std::vector<char> on_body(nm, 0), on_wall(nm, 0);
-  for (int m : body_material) on_body[m] = 1;
-  for (const Wall& w : walls) on_wall[w.material] = 1;
   pair_params.assign(nm * nm, ContactParams{});
-  for (size_t a = 0; a < nm; ++a)
-    for (size_t b = 0; b < nm; ++b) {
-      const bool meet = (on_body[a] && (on_body[b] || on_wall[b])) || (on_body[b] && on_wall[a]);
-      if (meet) pair_params[a * nm + b] = granlab::pair_params(materials[a], materials[b]);
-    }
+  for (const auto& [a, b] : meeting_materials()) {
+    pair_params[a * nm + b] = granlab::pair_params(materials[a], materials[b]);
+    pair_params[b * nm + a] = pair_params[a * nm + b];
+  }
   if (settings.skin <= 0) {
     double rmin = 1e300;
     for (double r : sub_radius) rmin = std::min(rmin, r);
@@ -155,28 +161,25 @@ void World::finalize() {
   }
   if (!(settings.dt > 0)) throw std::invalid_argument("the time step must be positive");
   wall_force.assign(walls.size(), Vec3::Zero());
+  max_stiffness_ = max_contact_stiffness();
   finalized_ = true;
   update_sub_positions();
   rebuild_neighbours();
 }
 
 double World::max_contact_stiffness() const {
+  if (finalized_) return max_stiffness_;  // fixed by finalize; read by the servo every step
   double kmax = 0, rmin = 1e300;
   for (double r : sub_radius) rmin = std::min(rmin, r);
-  std::vector<char> on_body(materials.size(), 0), on_wall(materials.size(), 0);
-  for (int m : body_material) on_body[m] = 1;
-  for (const Wall& w : walls) on_wall[w.material] = 1;
-  for (size_t a = 0; a < materials.size(); ++a)
-    for (size_t b = 0; b < materials.size(); ++b) {
-      if (!on_body[a] || !(on_body[b] || on_wall[b])) continue;
-      const ContactParams p = granlab::pair_params(materials[a], materials[b]);
-      if (p.model == ContactModel::linear) {
-        kmax = std::max({kmax, p.kn, p.ks});
-      } else {
-        const double a_c = std::sqrt(0.5 * rmin * 0.01 * rmin);
-        kmax = std::max({kmax, 2 * p.e_star * a_c, 8 * p.g_star * a_c});
-      }
+  for (const auto& [a, b] : meeting_materials()) {
+    const ContactParams p = granlab::pair_params(materials[a], materials[b]);
+    if (p.model == ContactModel::linear) {
+      kmax = std::max({kmax, p.kn, p.ks});
+    } else {
+      const double a_c = std::sqrt(0.5 * rmin * 0.01 * rmin);
+      kmax = std::max({kmax, 2 * p.e_star * a_c, 8 * p.g_star * a_c});
     }
+  }
   return kmax;
 }
 

@@ -191,7 +191,10 @@ class World {
   std::vector<uint32_t> body_wall_start_;
   double max_overlap_ratio_seen_ = 0;
   double max_displacement_ = 0;        // m, bound on sub-sphere travel since the rebuild
+  double max_stiffness_ = 0;           // N/m, max_contact_stiffness() frozen at finalize
 
+  // Material pairs (a <= b) that can touch: a body material with a body or wall material.
+  std::vector<std::pair<size_t, size_t>> meeting_materials() const;
   void rebuild_neighbours();
   bool needs_rebuild() const;
   void compute_contact_forces();

@@ -1,10 +1,7 @@
 #include "specimen.hpp"
 
-#include "../analysis/micro_measures.hpp"
-#include "../analysis/wall_stress.hpp"
 
 #include <algorithm>
-#include <array>
 #include <stdexcept>
 #include <cmath>
 #include <numbers>
@@ -51,50 +48,6 @@ void add_loose_specimen(World& world, const LooseSpecimenDef& def) {
       w.material = def.wall_material;
       world.add_wall(w);
     }
-}
-
-long compact_isotropic(World& world, const CompactionDef& def) {
-  const WallBox box = find_wall_box(world);
-  std::vector<double> friction(world.pair_params.size());
-  for (size_t p = 0; p < friction.size(); ++p) {
-    friction[p] = world.pair_params[p].friction;
-    world.pair_params[p].friction = def.friction;
-  }
-  const double kn = world.max_contact_stiffness();
-  const double dt = world.settings.dt;
-  long steps = 0;
-  for (; steps < def.max_steps; ++steps) {
-    const Vec3 s = wall_stresses(world, box);
-    const Vec3 l = box_lengths(world, box);
-    if (!def.servo) {
-      if (s.mean() >= def.target_mean_stress) break;
-      for (int k = 0; k < 3; ++k) {
-        const double v = 0.5 * def.strain_per_step * l[k] / dt;
-        world.walls[box.lo[k]].velocity = v;
-        world.walls[box.hi[k]].velocity = -v;
-      }
-      world.step();
-      continue;
-    }
-    bool within = true;
-    for (int k = 0; k < 3; ++k) within = within && std::abs(s[k] - def.target_mean_stress) < def.tolerance * def.target_mean_stress;
-    if (within && steps % 20 == 0 && unbalanced_force_index(world) < def.max_unbalanced) break;
-    std::array<int, 6> wall_contacts{};
-    for (const Contact& c : world.wall_contacts) wall_contacts[c.sub_b] += c.touching;
-    for (int k = 0; k < 3; ++k) {
-      const double area = l[(k + 1) % 3] * l[(k + 2) % 3];
-      const int nc = std::max(1, wall_contacts[box.lo[k]] + wall_contacts[box.hi[k]]);
-      const double vmax = 0.5 * def.strain_per_step * l[k] / dt;
-      const double v = std::clamp(def.gain * area * (def.target_mean_stress - s[k]) / (kn * nc * dt), -vmax, vmax);
-      world.walls[box.lo[k]].velocity = v;
-      world.walls[box.hi[k]].velocity = -v;
-    }
-    world.step();
-  }
-  for (Wall& w : world.walls) w.velocity = 0;
-  for (size_t p = 0; p < friction.size(); ++p) world.pair_params[p].friction = friction[p];
-  if (steps >= def.max_steps) throw std::runtime_error("compaction did not reach the target stress in max_steps");
-  return steps;
 }
 
 }  // namespace granlab

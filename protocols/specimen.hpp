@@ -1,6 +1,6 @@
-// protocols/specimen.hpp -- the one specimen builder shared by tests, examples and
-// benchmarks: N clumps placed without overlap in a loose cube between six walls, then
-// compressed isotropically by the walls to a target mean stress.
+// protocols/specimen.hpp -- the loose cube shared by tests, examples and benchmarks: N
+// clumps placed without overlap between six walls (the laboratory, protocols/lab.hpp,
+// then compacts and consolidates it by its stages).
 #pragma once
 
 #include "../engine/world.hpp"
@@ -43,23 +43,5 @@ struct LooseSpecimenDef {
 // Adds the bodies on a jittered cubic lattice (random orientations) and six walls
 // enclosing it, centred at the origin. Does not finalize the world.
 void add_loose_specimen(World& world, const LooseSpecimenDef& def);
-
-struct CompactionDef {
-  double target_mean_stress = 1e5;  // Pa, every wall servoed to it
-  double strain_per_step = 2e-6;    // -, cap on the box strain per step (wall speed cap)
-  double friction = 0.0;            // interparticle friction while compacting (dense packing)
-  double tolerance = 0.01;          // done when every wall stress is within this fraction
-  double max_unbalanced = 0.01;     // ... and the unbalanced force index is below this
-  double gain = 0.5;                // servo relaxation factor alpha (design.md "Servo control")
-  bool servo = true;                // false: walls at the capped speed until the mean stress passes the target
-  long max_steps = 2000000;
-};
-
-// Servo-controlled isotropic compaction: each pair of opposite walls moves symmetrically
-// with v = alpha A (sigma_target - sigma) / (Kn Nc dt) (capped), until every wall stress
-// is within the tolerance of the target and the packing is in equilibrium (Iuf below
-// max_unbalanced). Interparticle friction is restored afterwards; walls are left at rest.
-// Returns the steps taken; throws std::runtime_error if max_steps is reached.
-long compact_isotropic(World& world, const CompactionDef& def);
 
 }  // namespace granlab
