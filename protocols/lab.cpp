@@ -128,13 +128,13 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
   auto rate_for = [&](const StageDef& s, double p) {
     return s.strain_rate > 0 ? s.strain_rate : s.inertial_number / (sp.d50 * std::sqrt(rho / p));
   };
+  uint64_t last_step = w.step_count;
+  Clock::time_point last_t = t_start;
   auto progress = [&](const StageDef& s, double eps_a, double fraction_done, long stage_steps) {
     if (!cb.progress) return;
     const auto now = Clock::now();
     if (std::chrono::duration<double>(now - last_progress).count() < 0.5) return;
     last_progress = now;
-    static thread_local uint64_t last_step = 0;
-    static thread_local Clock::time_point last_t = t_start;
     Progress p;
     p.stage = s.label;
     p.eps_a = eps_a;
