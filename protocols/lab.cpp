@@ -69,6 +69,55 @@ double void_ratio(const World& w, const WallBox& box, double vs) {
 
 using Clock = std::chrono::steady_clock;
 
+// Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle
+// friction set to `friction` meanwhile (restored after). False if the budget ran out.
+bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
+                long max_steps, long& n, const std::function<void(long)>& after_step) {
+  std::vector<double> saved(w.pair_params.size());
+  for (size_t p = 0; p < saved.size(); ++p) {
+    saved[p] = w.pair_params[p].friction;
+    if (friction) w.pair_params[p].friction = *friction;
+  }
+  bool reached = false;
+  for (;; ++n) {
+    if (wall_stresses(w, box).mean() >= stress) {
+      reached = true;
+      break;
+    }
+    if (n >= max_steps) break;
+    for (int k = 0; k < 3; ++k) set_axis_speed(w, box, k, wall_speed_for_rate(w, box, k, rate));
+    w.step();
+    if (after_step) after_step(n);
+  }
+  for (Wall& x : w.walls) x.velocity = 0;
+  for (size_t p = 0; p < saved.size(); ++p) w.pair_params[p].friction = saved[p];
+  return reached;
+}
+
+// Servo on all six walls until every wall stress is within `tol` of `stress` and the
+// unbalanced force index is below `max_unbalanced`. False if the budget ran out.
+bool consolidate_to(World& w, const WallBox& box, double stress, double cap, double alpha, double beta,
+                    double tol, double max_unbalanced, long max_steps, long& n,
+                    const std::function<void(long)>& after_step) {
+  ServoAxis servo[3] = {{0, alpha, beta}, {1, alpha, beta}, {2, alpha, beta}};
+  bool settled = false;
+  for (;; ++n) {
+    const Vec3 sig = wall_stresses(w, box);
+    bool within = true;
+    for (int k = 0; k < 3; ++k) within = within && std::abs(sig[k] / stress - 1) < tol;
+    if (within && n % 20 == 0 && unbalanced_force_index(w) < max_unbalanced) {
+      settled = true;
+      break;
+    }
+    if (n >= max_steps) break;
+    for (ServoAxis& a : servo) a.update(w, box, stress, cap);
+    w.step();
+    if (after_step) after_step(n);
+  }
+  for (Wall& x : w.walls) x.velocity = 0;
+  return settled;
+}
+
 }  // namespace
 
 Specimen build_specimen(const RunDef& def) {
@@ -158,23 +207,14 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
     const StageDef& s = def.stages[stage_index];
     long n = 0;
     if (s.type != StageType::shear) record();  // the shear stage records after its new reference
+    auto each_step = [&](long k) {
+      if (k % every == 0) record();
+      progress(s, 0, 0, k);
+    };
     if (s.type == StageType::compaction) {
-      std::vector<double> friction(w.pair_params.size());
-      for (size_t p = 0; p < friction.size(); ++p) {
-        friction[p] = w.pair_params[p].friction;
-        if (s.friction) w.pair_params[p].friction = *s.friction;
-      }
       rate_now = rate_for(s, s.stress);
-      for (;; ++n) {
-        if (wall_stresses(w, box).mean() >= s.stress) break;
-        if (n >= s.max_steps) fail(s, "the mean stress did not reach the target within max_steps");
-        for (int k = 0; k < 3; ++k) set_axis_speed(w, box, k, wall_speed_for_rate(w, box, k, rate_now));
-        w.step();
-        if (n % every == 0) record();
-        progress(s, 0, wall_stresses(w, box).mean() / s.stress, n);
-      }
-      for (Wall& x : w.walls) x.velocity = 0;
-      for (size_t p = 0; p < friction.size(); ++p) w.pair_params[p].friction = friction[p];
+      if (!compact_to(w, box, s.stress, rate_now, s.friction, s.max_steps, n, each_step))
+        fail(s, "the mean stress did not reach the target within max_steps");
       if (s.void_ratio) {
         const double e = void_ratio(w, box, sp.solid_volume);
         if (e < s.void_ratio->first || e > s.void_ratio->second) {
@@ -184,6 +224,50 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
           fail(s, msg);
         }
       }
+      rate_now = 0;
+    } else if (s.type == StageType::prepare) {
+      // bisection on the compaction friction: each trial compacts a copy of the loose
+      // specimen to the stress and consolidates it there; looser with more friction
+      const World loose = w;
+      rate_now = rate_for(s, s.stress);
+      const double cap = wall_speed_for_rate(w, box, 0, 1e-3 / (sp.d50 * std::sqrt(rho / s.stress)));
+      World trial, best;
+      double best_e = -1, best_mu = 0;
+      auto attempt = [&](double mu) {
+        trial = loose;
+        long k = 0;
+        if (!compact_to(trial, box, s.stress, rate_now, mu, s.max_steps, k, {}))
+          fail(s, "a trial compaction did not reach the stress within max_steps");
+        k = 0;
+        if (!consolidate_to(trial, box, s.stress, cap, 0.2, 0, 0.01, 0.02, s.max_steps, k, {}))
+          fail(s, "a trial consolidation did not settle within max_steps");
+        const double e = void_ratio(trial, box, sp.solid_volume);
+        if (best_e < 0 || std::abs(e - s.target_void_ratio) < std::abs(best_e - s.target_void_ratio)) {
+          best_e = e, best_mu = mu;
+          best = trial;
+        }
+        return e;
+      };
+      double lo = s.friction_range.first, hi = s.friction_range.second;
+      const double e_lo = attempt(lo);
+      const double e_hi = std::abs(e_lo - s.target_void_ratio) <= s.void_ratio_tolerance ? e_lo : attempt(hi);
+      int trials = 2;
+      while (std::abs(best_e - s.target_void_ratio) > s.void_ratio_tolerance && trials < s.trials &&
+             s.target_void_ratio > e_lo && s.target_void_ratio < e_hi) {
+        const double mid = 0.5 * (lo + hi);
+        (attempt(mid) < s.target_void_ratio ? lo : hi) = mid;
+        ++trials;
+      }
+      if (std::abs(best_e - s.target_void_ratio) > s.void_ratio_tolerance) {
+        char msg[320];
+        std::snprintf(msg, sizeof msg, "e0 = %.4f is not reached within %.4f: compaction friction %.3g..%.3g gives e = %.4f..%.4f, the closest e = %.4f (friction %.4g) after %d trials",
+                      s.target_void_ratio, s.void_ratio_tolerance, s.friction_range.first, s.friction_range.second, e_lo, e_hi, best_e, best_mu, trials);
+        fail(s, msg);
+      }
+      w = best;
+      sum.prepared_void_ratio = best_e;
+      sum.compaction_friction = best_mu;
+      consolidation_stress = s.stress;
       rate_now = 0;
     } else if (s.type == StageType::relaxation) {
       for (Wall& x : w.walls) x.velocity = 0;
@@ -196,20 +280,9 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       }
     } else if (s.type == StageType::consolidation) {
       const double cap = wall_speed_for_rate(w, box, 0, 1e-3 / (sp.d50 * std::sqrt(rho / s.stress)));
-      ServoAxis servo[3] = {{0, s.servo_alpha, s.servo_beta}, {1, s.servo_alpha, s.servo_beta},
-                            {2, s.servo_alpha, s.servo_beta}};
-      for (;; ++n) {
-        const Vec3 sig = wall_stresses(w, box);
-        bool within = true;
-        for (int k = 0; k < 3; ++k) within = within && std::abs(sig[k] / s.stress - 1) < s.tolerance;
-        if (within && n % 20 == 0 && unbalanced_force_index(w) < s.max_unbalanced) break;
-        if (n >= s.max_steps) fail(s, "the wall stresses did not settle within the tolerance within max_steps");
-        for (ServoAxis& a : servo) a.update(w, box, s.stress, cap);
-        w.step();
-        if (n % every == 0) record();
-        progress(s, 0, 0, n);
-      }
-      for (Wall& x : w.walls) x.velocity = 0;
+      if (!consolidate_to(w, box, s.stress, cap, s.servo_alpha, s.servo_beta, s.tolerance, s.max_unbalanced,
+                          s.max_steps, n, each_step))
+        fail(s, "the wall stresses did not settle within the tolerance within max_steps");
       consolidation_stress = s.stress;
     } else {
       const double sigma3 = s.sigma3 ? *s.sigma3 : consolidation_stress;
@@ -372,6 +445,8 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"max_sigma3_error", sum.max_sigma3_error},
             {"max_b_error", sum.max_b_error},
             {"d50", sum.d50},
+            {"prepared_void_ratio", sum.prepared_void_ratio},
+            {"compaction_friction", sum.compaction_friction},
             {"version", GRANLAB_VERSION}};
   std::ofstream(partial / "summary.json") << s.dump(2) << '\n';
   fs::remove_all(final_dir);

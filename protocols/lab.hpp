@@ -45,6 +45,8 @@ struct RunSummary {
   double max_sigma3_error = 0; // |sigma3 / target - 1|, eps_a > 0.5 %
   double max_b_error = 0;      // |b - b_target| (true triaxial), eps_a > 0.5 %
   double d50 = 0;
+  double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
+  double compaction_friction = 0;  // the compaction friction that reached it
 };
 
 struct Progress {

@@ -70,11 +70,30 @@ void read_rate(const JsonNode& n, StageDef& s) {
   }
 }
 
-StageDef read_stage(const JsonNode& n) {
+StageDef read_stage(const JsonNode& n, double material_friction) {
   StageDef s;
-  const std::string type = n.choice("type", "", {"compaction", "relaxation", "consolidation", "shear"});
+  const std::string type = n.choice("type", "", {"prepare", "compaction", "relaxation", "consolidation", "shear"});
   s.label = type;
-  if (type == "compaction") {
+  if (type == "prepare") {
+    n.allow_only({"type", "void_ratio", "stress", "tolerance", "friction", "trials", "strain_rate",
+                  "inertial_number", "max_steps"});
+    s.type = StageType::prepare;
+    for (const char* k : {"void_ratio", "stress"})
+      if (!n.has(k)) throw ConfigError(n.child_path(k), "required key is missing");
+    s.target_void_ratio = n.number_in("void_ratio", 0, 0, 100, true);
+    s.stress = n.number_in("stress", 0, 0, 1e12, true);
+    s.void_ratio_tolerance = n.number_in("tolerance", 0.01, 0, 1, true);
+    s.friction_range = {0, material_friction};
+    if (n.has("friction")) {
+      const JsonNode f = n.at("friction");
+      if (f.expect_array() != 2) f.fail("expected [lowest, highest] compaction friction");
+      s.friction_range = {f.at(size_t{0}).as_number(), f.at(size_t{1}).as_number()};
+      if (!(s.friction_range.first >= 0 && s.friction_range.second > s.friction_range.first))
+        f.fail("expected 0 <= lowest < highest");
+    }
+    s.trials = static_cast<int>(n.integer("trials", 8, 2, 100));
+    read_rate(n, s);
+  } else if (type == "compaction") {
     n.allow_only({"type", "stress", "strain_rate", "inertial_number", "friction", "void_ratio", "max_steps"});
     s.type = StageType::compaction;
     s.stress = n.number_in("stress", 0, 0, 1e12, true);
@@ -181,7 +200,7 @@ RunDef read_run(const Json& json) {
   if (ns == 0) stages.fail("expected at least one stage");
   bool sheared = false;
   for (size_t i = 0; i < ns; ++i) {
-    r.stages.push_back(read_stage(stages.at(i)));
+    r.stages.push_back(read_stage(stages.at(i), r.material.friction));
     if (r.stages.back().type == StageType::shear) {
       if (sheared) throw ConfigError(stages.child_path(i), "one shear stage per run (sweep for more)");
       sheared = true;

@@ -19,6 +19,11 @@
 //   "output": {"record_every": steps (200), "frames": number of frames over shearing (20)}
 // }
 // Stages:
+//   {"type": "prepare", "void_ratio": e0, "stress": p0, "tolerance": 0.01 (in e),
+//    "friction": [lo, hi] (compaction friction range; [0, the material's]), "trials": 8,
+//    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection on the compaction
+//    friction, each trial a compaction and consolidation of a copy of the loose specimen;
+//    summary.json reports the e0 reached and the friction used
 //   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
 //    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
@@ -54,7 +59,7 @@ struct SpecimenDef {
   uint64_t seed = 1;
 };
 
-enum class StageType { compaction, relaxation, consolidation, shear };
+enum class StageType { prepare, compaction, relaxation, consolidation, shear };
 enum class ShearPath { true_triaxial, plane_strain, constant_volume, lateral_stress };
 
 struct StageDef {
@@ -76,6 +81,11 @@ struct StageDef {
   bool plane_strain = false;     // constant volume with eps2 = 0
   std::optional<double> sigma2, sigma3;
   double axial_strain = 0.2;
+  // prepare
+  double target_void_ratio = 0;
+  double void_ratio_tolerance = 0.01;
+  std::pair<double, double> friction_range{0, 0};
+  int trials = 8;
 };
 
 // Servo of the stress-controlled walls while shearing (protocols/servo.hpp); the

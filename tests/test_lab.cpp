@@ -243,3 +243,24 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
   CHECK(r2.err.find("b=2") != std::string::npos);
   CHECK(!fs::exists(out / "b=0.25"));  // nothing ran
 }
+
+TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or says what it can reach", "[lab]") {
+  Json c = small_run("");
+  c["stages"] = Json::array({Json{{"type", "prepare"}, {"void_ratio", 0.89}, {"stress", 1e5}, {"tolerance", 0.006},
+                                   {"inertial_number", 1e-2}}});
+  const RunDef def = read_run(c);
+  Specimen sp = build_specimen(def);
+  const RunSummary s = run_stages(def, sp, {});
+  INFO("e reached " << s.prepared_void_ratio << " with compaction friction " << s.compaction_friction);
+  CHECK(std::abs(s.prepared_void_ratio - 0.89) <= 0.006);
+  CHECK(s.final_void_ratio == Approx(s.prepared_void_ratio).epsilon(1e-3));
+  CHECK(s.compaction_friction > 0);   // neither end of the range gave it:
+  CHECK(s.compaction_friction < 0.5); // frictionless is denser, full friction looser
+  const Vec3 sig = wall_stresses(*sp.world, sp.box);
+  for (int k = 0; k < 3; ++k) CHECK(std::abs(sig[k] / 1e5 - 1) < 0.01);
+
+  c["stages"][0]["void_ratio"] = 0.5;  // far denser than 216 spheres in a box can be
+  const RunDef unreachable = read_run(c);
+  Specimen sp2 = build_specimen(unreachable);
+  CHECK_THROWS_WITH(run_stages(unreachable, sp2, {}), Catch::Contains("is not reached") && Catch::Contains("gives e ="));
+}
