@@ -160,7 +160,7 @@ TEST_CASE("Chung & Ooi test 5: constant normal, varying tangential velocity", "[
   const Inputs in = inputs_for(5, "steel");
   const double mu = 0.3, vn = 5.0;
   const Material ball = hertz(in, mu, 1.0);
-  for (double x : {10.0, 14.0, 20.0}) {
+  for (double x : {8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0}) {  // every sliding row (threshold x = 7)
     const Rebound b = oblique_impact(ball, in.radius, vn, x * mu * vn, 0);
     const double contact_vt = b.v.x() - in.radius * b.w.y();
     INFO("V_t/(mu V_n) = " << x);
