@@ -19,6 +19,10 @@ double solid_volume(const World& w) {
   return v;
 }
 
+double void_ratio(const World& w, const WallBox& box, double vs) {
+  return (box_lengths(w, box).prod() - vs) / vs;
+}
+
 MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
                          double vs, double strain_rate, double d50, double density) {
   MacroState m;
@@ -32,7 +36,7 @@ MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox&
   const double s1 = m.sigma[0], s2 = m.sigma[1], s3 = m.sigma[2];
   m.b = std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
   m.sin_phi = s1 + s3 > 0 ? (s1 - s3) / (s1 + s3) : 0.0;
-  m.void_ratio = (v - vs) / vs;
+  m.void_ratio = void_ratio(w, box, vs);
   m.zm = mechanical_coordination_number(w);
   m.iuf = unbalanced_force_index(w);
   const double p = m.sigma.mean();

@@ -38,6 +38,9 @@ ReferenceBox reference_box(const World& w, const WallBox& box);
 // Solid volume of the clumps (union volume of each).
 double solid_volume(const World& w);
 
+// Void ratio of the box: (V - Vs) / Vs.
+double void_ratio(const World& w, const WallBox& box, double solid_volume);
+
 // strain_rate: the axial strain rate now (1/s); d50 and density for I.
 MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
                          double solid_volume, double strain_rate, double d50, double density);

@@ -62,11 +62,6 @@ class GradingSampler {
   double d50_ = 0;
 };
 
-double void_ratio(const World& w, const WallBox& box, double vs) {
-  const double v = box_lengths(w, box).prod();
-  return (v - vs) / vs;
-}
-
 using Clock = std::chrono::steady_clock;
 
 // Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle

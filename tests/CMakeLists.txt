@@ -14,7 +14,6 @@ add_executable(granlab_tests
   test_lab.cpp)
 target_link_libraries(granlab_tests PRIVATE granlab_protocols Catch2::Catch2)
 target_compile_definitions(granlab_tests PRIVATE
-  GRANLAB_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   GRANLAB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   GRANLAB_BINARY="$<TARGET_FILE:granlab>")
 add_dependencies(granlab_tests granlab)
