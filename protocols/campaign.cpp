@@ -108,7 +108,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     }
     todo.push_back(&r);
   }
-  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int cores = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   const int jobs = std::max(1, std::min<int>(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size())));
   const bool single = jobs == 1;
 

@@ -27,7 +27,8 @@ struct CampaignRun {
 std::vector<CampaignRun> expand_campaign(const Json& campaign);
 
 struct CampaignOptions {
-  int jobs = 0;            // parallel runs; 0: number of cores
+  int jobs = 0;            // parallel runs; 0: one per core
+  int threads = 0;         // cores the campaign uses in all (threads x runs); 0: all
   bool progress = false;   // progress lines on stderr
   bool force = false;      // rerun complete runs too
   bool timers = false;     // print each run's time per phase of the step

@@ -130,6 +130,7 @@ Specimen build_specimen(const RunDef& def) {
   loose.material = mat;
   loose.wall_material = wall;
   loose.spacing_factor = s.spacing;
+  loose.aspect = s.aspect;
   loose.seed = s.seed + 7919;
   for (int i = 0; i < s.particles; ++i) {
     double u = rng.uniform(), acc = 0;

@@ -10,7 +10,7 @@ namespace granlab {
 namespace {
 
 SpecimenDef read_specimen(const JsonNode& n) {
-  n.allow_only({"particles", "templates", "mix", "grading", "spacing", "seed"});
+  n.allow_only({"particles", "templates", "mix", "grading", "spacing", "aspect", "seed"});
   SpecimenDef s;
   s.particles = static_cast<int>(n.integer("particles", 0, 0, (1L << 24) - 16));
   if (!n.has("particles")) throw ConfigError(n.child_path("particles"), "required key is missing");
@@ -56,6 +56,10 @@ SpecimenDef read_specimen(const JsonNode& n) {
   if (s.grading.front().second != 0) throw ConfigError(g.child_path(0) + "/1", "the grading must start at 0 % finer");
   if (s.grading.back().second != 100) throw ConfigError(g.child_path(ng - 1) + "/1", "the grading must end at 100 % finer");
   s.spacing = n.number_in("spacing", 1.05, 1.0, 10, true);
+  s.aspect = n.vec3("aspect", Vec3::Ones());
+  for (int a = 0; a < 3; ++a)
+    if (!(s.aspect[a] > 0) || !(s.aspect[a] <= 100))
+      throw ConfigError(n.child_path("aspect") + "/" + std::to_string(a), "each side ratio must lie in (0, 100]");
   s.seed = static_cast<uint64_t>(n.integer("seed", 1, 0, 1L << 53));
   return s;
 }

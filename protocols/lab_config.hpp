@@ -12,7 +12,9 @@
 //     "mix": [ {"template": NAME, "fraction": f}, ... ],        // number fractions (sum 1)
 //     "grading": [[d, percent_finer], ...],  // d: equivalent-volume diameter of a clump (m);
 //                                            // sizes increasing, percent 0 -> 100, monotone
-//     "spacing": 1.05,                       // loose cube: lattice spacing / largest bounding diameter
+//     "spacing": 1.05,                       // loose box: lattice spacing / largest bounding diameter
+//     "aspect": [1, 1, 1],                   // side ratios X1 : X2 : X3 of the box (a cube;
+//                                            // [2, 1, 1]: a prism twice as tall as wide)
 //     "seed": 1 },
 //   "stages": [ stage, ... ],
 //   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10},
@@ -56,6 +58,7 @@ struct SpecimenDef {
   std::vector<TemplateShare> mix;
   std::vector<std::pair<double, double>> grading;  // (d m, percent finer)
   double spacing = 1.05;
+  Vec3 aspect = Vec3::Ones();  // side ratios X1 : X2 : X3
   uint64_t seed = 1;
 };
 

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   sim->add_option("-o,--output", out_dir, "Output folder (replaced only when the run completes)")->required();
 
   std::string campaign_file, campaign_dir;
-  int jobs = 0;
+  int jobs = 0, threads = 0;
   bool force = false, quiet = false;
   CLI::App* run = app.add_subcommand("run", "Run a campaign of laboratory tests (specimen, stages, sweep) from JSON");
   run->add_option("campaign", campaign_file, "Campaign file (JSON; format in protocols/lab_config.hpp, examples/)")
@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   run->add_option("-o,--output", campaign_dir, "Output folder: one sub-folder per run")->required();
   run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)");
+  run->add_option("-t,--threads", threads, "Cores to use in all, shared by the runs in progress (default: all)")
+      ->check(CLI::PositiveNumber);
   run->add_flag("--force", force, "Rerun runs that are already complete");
   run->add_flag("-q,--quiet", quiet, "No progress lines");
   bool timers = false;
@@ -95,6 +97,7 @@ int main(int argc, char** argv) {
       const auto runs = granlab::expand_campaign(campaign);
       granlab::CampaignOptions opt;
       opt.jobs = jobs;
+      opt.threads = threads;
       opt.force = force;
       opt.timers = timers;
       opt.progress = !quiet && isatty(STDERR_FILENO);

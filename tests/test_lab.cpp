@@ -3,6 +3,8 @@
 #include "protocols/campaign.hpp"
 #include "protocols/lab.hpp"
 #include "protocols/servo.hpp"
+#include "protocols/specimen.hpp"
+#include "harness.hpp"
 #include "lab_fixtures.hpp"
 
 #include <catch2/catch.hpp>
@@ -42,6 +44,37 @@ Cli granlab_run(const Json& campaign, const fs::path& out, const std::string& na
 }
 
 }  // namespace
+
+TEST_CASE("a loose specimen of side ratios 2 : 1 : 1 is a prism of that shape, every site inside", "[lab]") {
+  for (const Vec3 aspect : {Vec3(1, 1, 1), Vec3(2, 1, 1), Vec3(1, 0.5, 1)}) {
+    World w;
+    const int mat = w.add_material(Material{});
+    LooseSpecimenDef def;
+    def.bodies = 250;
+    def.templates = {w.add_template(test::sphere_template(0.5e-3))};
+    def.material = def.wall_material = mat;
+    def.aspect = aspect;
+    add_loose_specimen(w, def);
+    REQUIRE(w.body_count() == 250);
+    const WallBox box = find_wall_box(w);
+    Vec3 l;
+    for (int a = 0; a < 3; ++a) l[a] = w.walls[box.hi[a]].position - w.walls[box.lo[a]].position;
+    INFO("aspect " << aspect.transpose() << ", box " << l.transpose());
+    // whole lattice sites: the ratios hold to one site in about seven
+    for (int a = 0; a < 3; ++a) CHECK(l[a] / l.maxCoeff() == Approx(aspect[a] / aspect.maxCoeff()).epsilon(0.2));
+    // enough lattice sites for the bodies, and not many more (7^3 = 343 for a cube of 250)
+    const double site = 2 * 0.5e-3 * def.spacing_factor;
+    long sites = 1;
+    for (int a = 0; a < 3; ++a) sites *= std::lround(l[a] / site);
+    CHECK(sites >= 250);
+    CHECK(sites < 1.4 * 250);
+    for (int i = 0; i < w.body_count(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        CHECK(w.position[i][a] - 0.5e-3 > w.walls[box.lo[a]].position);
+        CHECK(w.position[i][a] + 0.5e-3 < w.walls[box.hi[a]].position);
+      }
+  }
+}
 
 TEST_CASE("servo step response: a 10 % step of the target settles within 1 % with at most 5 % overshoot", "[lab][servo]") {
   const RunDef def = read_run(small_run(""));
@@ -202,6 +235,7 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
       {"/stages/3/colour", "red", "/stages/3/colour"},
       {"/stages/0/stress", "high", "/stages/0/stress"},
       {"/stages/3/path", "torsion", "/stages/3/path"},
+      {"/specimen/aspect", Json::array({2, 0, 1}), "/specimen/aspect/1"},
   };
   for (const Case& k : cases) {
     Json c = good;
