@@ -24,6 +24,15 @@ double void_ratio(const World& w, const WallBox& box, double vs) {
   return (box_lengths(w, box).prod() - vs) / vs;
 }
 
+void set_wall_stresses(MacroState& m, const Vec3& sigma, double strain_rate, double d50, double density) {
+  m.sigma = sigma;
+  const double s1 = sigma[0], s2 = sigma[1], s3 = sigma[2];
+  m.b = std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
+  m.sin_phi = s1 + s3 > 0 ? (s1 - s3) / (s1 + s3) : 0.0;
+  const double p = sigma.mean();
+  m.inertial_number = p > 0 ? std::abs(strain_rate) * d50 * std::sqrt(density / p) : 0.0;
+}
+
 MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
                          double vs, double strain_rate, double d50, double density) {
   MacroState m;
@@ -33,15 +42,10 @@ MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox&
   for (int k = 0; k < 3; ++k) m.eps[k] = (ref.lengths[k] - l[k]) / ref.lengths[k];
   const double v = l.prod();
   m.eps_v = (v - ref.volume) / ref.volume;
-  m.sigma = wall_stresses(w, box);
-  const double s1 = m.sigma[0], s2 = m.sigma[1], s3 = m.sigma[2];
-  m.b = std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
-  m.sin_phi = s1 + s3 > 0 ? (s1 - s3) / (s1 + s3) : 0.0;
+  set_wall_stresses(m, wall_stresses(w, box), strain_rate, d50, density);
   m.void_ratio = void_ratio(w, box, vs);
   m.zm = mechanical_coordination_number(w);
   m.iuf = unbalanced_force_index(w);
-  const double p = m.sigma.mean();
-  m.inertial_number = p > 0 ? std::abs(strain_rate) * d50 * std::sqrt(density / p) : 0.0;
   const ParticleStress ps = particle_stresses(w);
   Mat3 lw = Mat3::Zero();
   for (int i = 0; i < w.body_count(); ++i) {

@@ -47,6 +47,9 @@ double void_ratio(const World& w, const WallBox& box, double solid_volume);
 MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
                          double solid_volume, double strain_rate, double d50, double density);
 
+// Sets the wall stresses of a record and what follows from them (b, sin_phi, I).
+void set_wall_stresses(MacroState& m, const Vec3& sigma, double strain_rate, double d50, double density);
+
 // Column names of a macro record, in the order of macro_values (after `stage`).
 const std::vector<std::string>& macro_columns();
 std::vector<double> macro_values(const MacroState& m);

@@ -299,6 +299,8 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       double i_sum = 0;
       long i_count = 0;
       std::vector<MacroState> shear;
+      Vec3 sig_sum = Vec3::Zero();  // wall stresses summed over the steps since the last record
+      long sig_count = 0;
       for (;; ++n) {
         const Vec3 l = box_lengths(w, box);
         const double eps1 = (ref.lengths[0] - l[0]) / ref.lengths[0];
@@ -336,8 +338,22 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
           }
         }
         w.step();
+        // a record's wall stresses are their means over the steps since the record before
+        // it (about 0.04 % of axial strain in the examples), as a load cell averages over
+        // its sampling time; a single step's reading holds the rattle of single contacts
+        const Vec3 sig_step = wall_stresses(w, box);
+        sig_sum += sig_step;
+        ++sig_count;
+        if ((ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
+          sum.max_sigma3_error_step = std::max(sum.max_sigma3_error_step, std::abs(sig_step[2] / sigma3 - 1));
+          if (s.path == ShearPath::true_triaxial && std::abs(sig_step[0] - sig_step[2]) > 0)
+            sum.max_b_error_step = std::max(sum.max_b_error_step, std::abs((sig_step[1] - sig_step[2]) / (sig_step[0] - sig_step[2]) - s.b));
+        }
         if (n % every == 0) {
-          const MacroState m = measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, rho);
+          MacroState m = measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, rho);
+          set_wall_stresses(m, sig_sum / sig_count, rate_now, sp.d50, rho);
+          sig_sum.setZero();
+          sig_count = 0;
           if (cb.record) cb.record({stage_index, m});
           shear.push_back(m);
           i_sum += m.inertial_number;
@@ -354,7 +370,8 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         progress(s, eps1, eps1 / s.axial_strain, n);
       }
       for (Wall& x : w.walls) x.velocity = 0;
-      const MacroState last = measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, rho);
+      MacroState last = measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, rho);
+      if (sig_count > 0) set_wall_stresses(last, sig_sum / sig_count, rate_now, sp.d50, rho);
       shear.push_back(last);
       if (cb.frame && next_frame <= frames) cb.frame(w);
       // summary of the shearing
@@ -441,6 +458,8 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"mean_b", sum.mean_b},
             {"max_sigma3_error", sum.max_sigma3_error},
             {"max_b_error", sum.max_b_error},
+            {"max_sigma3_error_step", sum.max_sigma3_error_step},
+            {"max_b_error_step", sum.max_b_error_step},
             {"d50", sum.d50},
             {"prepared_void_ratio", sum.prepared_void_ratio},
             {"compaction_friction", sum.compaction_friction},

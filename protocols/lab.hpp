@@ -42,8 +42,12 @@ struct RunSummary {
   double inertial_number = 0;  // mean over shearing
   double kappa = 0;            // Kn / (p d50) at the shearing confinement
   double mean_b = 0;           // measured, eps_a > 0.5 %
-  double max_sigma3_error = 0; // |sigma3 / target - 1|, eps_a > 0.5 %
-  double max_b_error = 0;      // |b - b_target| (true triaxial), eps_a > 0.5 %
+  // servo errors once eps_a > 0.5 %: of the records (each the mean wall stress over the
+  // steps since the record before it), and the worst single step
+  double max_sigma3_error = 0; // |sigma3 / target - 1|
+  double max_b_error = 0;      // |b - b_target| (true triaxial)
+  double max_sigma3_error_step = 0;
+  double max_b_error_step = 0;
   double d50 = 0;
   double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
   double compaction_friction = 0;  // the compaction friction that reached it

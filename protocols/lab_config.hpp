@@ -18,7 +18,8 @@
 //     "seed": 1 },
 //   "stages": [ stage, ... ],
 //   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10},
-//   "output": {"record_every": steps (200), "frames": number of frames over shearing (20)}
+//   "output": {"record_every": steps (200; while shearing a record's wall stresses are
+//              their means over these steps), "frames": number of frames over shearing (20)}
 // }
 // Stages:
 //   {"type": "prepare", "void_ratio": e0, "stress": p0, "tolerance": 0.01 (in e),

@@ -142,14 +142,16 @@ TEST_CASE("true triaxial shearing at b = 0.5 holds b and sigma3", "[lab][servo]"
   INFO("sigma3 error median " << s3_err[s3_err.size() / 2] << ", p90 " << s3_err[s3_err.size() * 9 / 10]
                               << ", max " << s.max_sigma3_error << "; b error median " << b_err[b_err.size() / 2]
                               << ", p90 " << b_err[b_err.size() * 9 / 10] << ", max " << s.max_b_error);
-  // In 216 spheres the wall stress jumps at every force-chain collapse: the median and
-  // 90th percentile hold the 1 % / 0.01 bar, the maximum (1.4 % as measured) does not;
-  // the quick example's 400 clumps hold it everywhere (its test below).
+  // Each record's stresses are means over its 50 steps (as measured: sigma3 error median
+  // 0.14 %, max 0.62 %; b error median 0.0026, p90 0.0065, max 0.013). In 216 spheres a
+  // single step's wall stress jumps at every force-chain collapse (1.4 % in the records
+  // when they were single steps). The b of so few grains misses 0.01 in a few records;
+  // the quick example's 400 clumps hold both bars everywhere (its test below).
   CHECK(s3_err[s3_err.size() / 2] < 0.005);
-  CHECK(s3_err[s3_err.size() * 9 / 10] < 0.01);
-  CHECK(s.max_sigma3_error < 0.02);
-  CHECK(b_err[b_err.size() / 2] < 0.01);
-  CHECK(b_err[b_err.size() * 9 / 10] < 0.015);
+  CHECK(s.max_sigma3_error < 0.01);
+  CHECK(s.max_sigma3_error_step >= s.max_sigma3_error);
+  CHECK(b_err[b_err.size() / 2] < 0.005);
+  CHECK(b_err[b_err.size() * 9 / 10] < 0.01);
   std::vector<double> b_values;
   for (const MacroState& m : shear) b_values.push_back(m.b);
   std::nth_element(b_values.begin(), b_values.begin() + b_values.size() / 2, b_values.end());
