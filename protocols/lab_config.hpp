@@ -17,7 +17,8 @@
 //                                            // [2, 1, 1]: a prism twice as tall as wide)
 //     "seed": 1 },
 //   "stages": [ stage, ... ],
-//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10},
+//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10,
+//             "gain": "springs_and_dashpots" | "springs"},   // protocols/servo.hpp
 //   "output": {"record_every": steps (200; while shearing a record's wall stresses are
 //              their means over these steps), "frames": number of frames over shearing (20)}
 // }
@@ -95,9 +96,10 @@ struct StageDef {
 // Servo of the stress-controlled walls while shearing (protocols/servo.hpp); the
 // consolidation stage has its own, gentler gains.
 struct ServoDef {
-  double alpha = 0.8;         // proportional relaxation factor
+  double alpha = 0.8;         // proportional relaxation factor (protocols/servo.hpp; stable below 1)
   double beta = 0.1;          // integral factor per step
   double speed_factor = 10;   // lateral wall speed cap, in axial wall speeds (shearing)
+  bool dashpot_in_gain = true;  // "gain": "springs_and_dashpots" | "springs" (PFC's form)
 };
 
 struct OutputDef {

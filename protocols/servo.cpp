@@ -1,6 +1,7 @@
 #include "servo.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace granlab {
 
@@ -13,6 +14,18 @@ void set_axis_speed(World& w, const WallBox& box, int axis, double speed) {
   w.walls[box.hi[axis]].velocity = -speed;
 }
 
+double wall_contact_dashpot(const World& w, const WallBox& box, int axis) {
+  const int wall_material = w.walls[box.lo[axis]].material;
+  const double k = w.max_contact_stiffness();
+  double sum = 0;
+  for (int i = 0; i < w.body_count(); ++i) {
+    const ContactParams p = pair_params(w.materials[w.body_material[i]], w.materials[wall_material]);
+    const double ratio = p.model == ContactModel::linear ? 2 * p.damping_ratio : p.beta_n;
+    sum += ratio * std::sqrt(w.mass[i] * k);
+  }
+  return w.body_count() > 0 ? sum / w.body_count() : 0.0;
+}
+
 void ServoAxis::update(World& w, const WallBox& box, double target, double v_max) {
   const Vec3 l = box_lengths(w, box);
   const Vec3 s = wall_stresses(w, box);
@@ -20,7 +33,8 @@ void ServoAxis::update(World& w, const WallBox& box, double target, double v_max
   const int nc = w.wall_contact_count[box.lo[axis]] + w.wall_contact_count[box.hi[axis]];
   const double kn = w.max_contact_stiffness();
   const double per_wall = std::max(0.5 * nc, 1.0);
-  const double g = alpha * area / (kn * per_wall * w.settings.dt);
+  if (dashpot < 0) dashpot = dashpot_in_gain ? wall_contact_dashpot(w, box, axis) : 0.0;
+  const double g = alpha * area / (per_wall * (kn * w.settings.dt + dashpot));
   const double err = target - s[axis];
   v_integral = std::clamp(v_integral + beta * g * err, -v_max, v_max);
   set_axis_speed(w, box, axis, std::clamp(v_integral + g * err, -v_max, v_max));
