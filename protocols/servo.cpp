@@ -20,8 +20,8 @@ double wall_contact_dashpot(const World& w, const WallBox& box, int axis) {
   double sum = 0;
   for (int i = 0; i < w.body_count(); ++i) {
     const ContactParams p = pair_params(w.materials[w.body_material[i]], w.materials[wall_material]);
-    const double ratio = p.model == ContactModel::linear ? 2 * p.damping_ratio : p.beta_n;
-    sum += ratio * std::sqrt(w.mass[i] * k);
+    sum += p.model == ContactModel::linear ? 2 * p.damping_ratio * std::sqrt(w.mass[i] * p.kn)
+                                           : p.beta_n * std::sqrt(w.mass[i] * k);
   }
   return w.body_count() > 0 ? sum / w.body_count() : 0.0;
 }

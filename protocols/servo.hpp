@@ -1,5 +1,5 @@
 // protocols/servo.hpp -- stress control of a pair of opposite walls (design.md, seed 004
-// section 2.5.3; the PFC form of the gain).
+// section 2.5.3; the PFC form of the gain, with the wall contacts' dashpots added).
 //
 //   v = v_i + G (sigma_target - sigma),   G = alpha A / (Nc (Kn dt + c))
 //   v_i += beta G (sigma_target - sigma)                  (integral part, removes the lag)
@@ -36,7 +36,7 @@ struct ServoAxis {
 
 // The normal dashpot coefficient of a contact between a wall of `axis` and a body, N s/m,
 // averaged over the bodies (2 zeta sqrt(m Kn) for linear contacts, beta_n sqrt(m Sn) for
-// Hertz with Sn at the stiffness of World::max_contact_stiffness).
+// Hertz with Sn at the stiffness of World::max_contact_stiffness, which the gain uses).
 double wall_contact_dashpot(const World& w, const WallBox& box, int axis);
 
 // Inward speed of each wall of `axis` (m/s) that strains the box at `rate` (1/s).
