@@ -24,10 +24,15 @@ double void_ratio(const World& w, const WallBox& box, double vs) {
   return (box_lengths(w, box).prod() - vs) / vs;
 }
 
+double b_value(const Vec3& sigma) {
+  const double s1 = sigma[0], s2 = sigma[1], s3 = sigma[2];
+  return std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
+}
+
 void set_wall_stresses(MacroState& m, const Vec3& sigma, double strain_rate, double d50, double density) {
   m.sigma = sigma;
-  const double s1 = sigma[0], s2 = sigma[1], s3 = sigma[2];
-  m.b = std::abs(s1 - s3) > 1e-12 * std::abs(s1 + s3) ? (s2 - s3) / (s1 - s3) : 0.0;
+  const double s1 = sigma[0], s3 = sigma[2];
+  m.b = b_value(sigma);
   m.sin_phi = s1 + s3 > 0 ? (s1 - s3) / (s1 + s3) : 0.0;
   const double p = sigma.mean();
   m.inertial_number = p > 0 ? std::abs(strain_rate) * d50 * std::sqrt(density / p) : 0.0;

@@ -47,6 +47,9 @@ double void_ratio(const World& w, const WallBox& box, double solid_volume);
 MacroState measure_macro(const World& w, const WallBox& box, const ReferenceBox& ref,
                          double solid_volume, double strain_rate, double d50, double density);
 
+// b = (s2 - s3) / (s1 - s3) of wall stresses; 0 while s1 == s3.
+double b_value(const Vec3& sigma);
+
 // Sets the wall stresses of a record and what follows from them (b, sin_phi, I).
 void set_wall_stresses(MacroState& m, const Vec3& sigma, double strain_rate, double d50, double density);
 

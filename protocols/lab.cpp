@@ -349,7 +349,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         if ((ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
           sum.max_sigma3_error_step = std::max(sum.max_sigma3_error_step, std::abs(sig_step[2] / sigma3 - 1));
           if (s.path == ShearPath::true_triaxial && std::abs(sig_step[0] - sig_step[2]) > 0)
-            sum.max_b_error_step = std::max(sum.max_b_error_step, std::abs((sig_step[1] - sig_step[2]) / (sig_step[0] - sig_step[2]) - s.b));
+            sum.max_b_error_step = std::max(sum.max_b_error_step, std::abs(b_value(sig_step) - s.b));
         }
         if (n % every == 0) {
           MacroState m = measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, rho);
