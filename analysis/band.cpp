@@ -264,6 +264,18 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
   rep.d50 = median_diameter(f.diameter);
   const Detector det{f, opt, rep.d50};
   const std::vector<char> all(n, 1);
+  // the last bar of detection (band.hpp, step 3): the band's grains rotate
+  auto judge = [&](Band& b, const std::vector<double>& w, const std::vector<char>& use) {
+    double si = 0, so = 0;
+    long ni = 0, no = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (!use[i]) continue;
+      if (b.contains(f.position[i])) si += w[i], ++ni;
+      else so += w[i], ++no;
+    }
+    b.rotation_ratio = ni > 0 && no > 0 && so > 0 ? (si / ni) / (so / no) : 0.0;
+    b.detected = b.detected && b.rotation_ratio >= opt.min_rotation_ratio;
+  };
 
   const int axes[3][3] = {{1, 0, 2}, {2, 0, 1}, {2, 1, 0}};  // horizontal, vertical, normal
   const char* names[3] = {"X1-X2", "X1-X3", "X2-X3"};
@@ -284,11 +296,13 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     };
     vb.best = det.find(u, all, coarse, true, vb.horizontal, vb.vertical, opt.seed + k);
     finish(vb.best);
+    judge(vb.best, w, all);
     if (!vb.best.detected) continue;
     std::vector<char> outside(n);
     for (size_t i = 0; i < n; ++i) outside[i] = !vb.best.contains(f.position[i]);
     Band second = det.find(u, outside, coarse, true, vb.horizontal, vb.vertical, opt.seed + 10 + k);
     finish(second);
+    judge(second, w, outside);
     double apart = std::abs(second.direction_deg - vb.best.direction_deg);
     apart = std::min(apart, 180.0 - apart);
     if (second.detected && apart > 20.0) {
@@ -302,6 +316,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
   for (size_t i = 0; i < n; ++i) w[i] = f.rotation[i].norm();
   rep.plane = det.find(ranks(w), all, fibonacci_half_sphere(opt.directions_3d), false, 0, 0,
                        opt.seed + 100);
+  judge(rep.plane, w, all);
   rep.plane.inclination_deg = std::acos(std::min(1.0, std::abs(rep.plane.normal[0]))) * kDeg;
 
   const bool x13 = rep.views[1].best.detected;

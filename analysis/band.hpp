@@ -27,6 +27,11 @@
 //     min_confidence; a slab with z >= min_z but less confidence is a weak band: a
 //     structure beyond chance that explains less than min_confidence of the variance
 //     (it is reported with its angle and marked weak, and no pattern is built on it).
+//     A detected band must also rotate: the mean rotation magnitude (the one the search
+//     ranked) inside the slab is at least min_rotation_ratio (2) times the mean outside
+//     it. Ranks see order, not size, so a broad slab whose grains all turn a little more
+//     than the rest can pass the first two bars; seed 000's bands turn 5-17 times as much
+//     as the grains outside them, so a slab below twice is a weak band too.
 //  4. A second band: the search is repeated on the particles outside the first; a band
 //     found there (with its own null) whose direction differs by more than 20 deg is a
 //     second band, and the two are conjugate when they lean to opposite sides of the
@@ -65,6 +70,7 @@ struct BandOptions {
   uint64_t seed = 20240601;
   double min_z = 5;
   double min_confidence = 0.05;
+  double min_rotation_ratio = 2;    // mean rotation inside / outside of a detected band
   int directions_3d = 1500;         // coarse normals on the half sphere
 };
 
@@ -79,9 +85,10 @@ struct Band {
   double null_eta2 = 0;        // mean eta2 of the best slab in permuted fields
   double z = 0;                // (eta2 - null mean) / null sd
   double confidence = 0;       // (eta2 - null mean) / (1 - null mean)
+  double rotation_ratio = 0;   // mean rotation magnitude inside / outside
   long inside = 0;             // particles inside
   bool significant = false;   // z >= min_z
-  bool detected = false;      // significant and confidence >= min_confidence
+  bool detected = false;      // significant, confidence >= min_confidence, rotation_ratio >= min_rotation_ratio
   const char* status() const { return detected ? "detected" : significant ? "weak" : "none"; }
   bool contains(const Vec3& x) const { return std::abs(normal.dot(x) - offset) < 0.5 * thickness; }
 };

@@ -24,6 +24,7 @@ Json band_json(const Band& b) {
           {"direction_deg", b.direction_deg},
           {"thickness_d50", b.thickness_d50},
           {"confidence", b.confidence},
+          {"rotation_ratio", b.rotation_ratio},
           {"z", b.z},
           {"eta2", b.eta2},
           {"null_eta2", b.null_eta2},
@@ -119,9 +120,9 @@ void plot_rotation_map(const fs::path& dir, const BandSource& s, const ViewBands
   if (v.best.significant) {
     write_band_lines(lines, v.best, v, centre, d50, reach);
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s %.1f deg to %s, %.1f d50 thick, confidence %.3f (z %.0f)",
+    std::snprintf(buf, sizeof buf, "%s %.1f deg to %s, %.1f d50 thick, confidence %.3f (z %.0f), rotation %.1fx the rest",
                   v.best.detected ? "band" : "weak band", v.best.inclination_deg, axis_names[v.horizontal],
-                  v.best.thickness_d50, v.best.confidence, v.best.z);
+                  v.best.thickness_d50, v.best.confidence, v.best.z, v.best.rotation_ratio);
     label = buf;
     if (v.second.detected) {
       write_band_lines(lines, v.second, v, centre, d50, reach);
@@ -143,7 +144,7 @@ void plot_rotation_map(const fs::path& dir, const BandSource& s, const ViewBands
      << "     '' using ($5 > 0.5 ? $1 : 1/0):2:3 with circles lc rgb '#e7298a' title 'top 10 % rotation'";
   if (v.best.significant)
     gp << ", \\\n     '" << stem << "_band.dat' using 1:2 with lines lw 2 " << (v.best.detected ? "" : "dt 2 ")
-       << "lc rgb '#1b9e77' title '" << (v.best.detected ? "fitted band" : "weak band (below the confidence bar)") << "'";
+       << "lc rgb '#1b9e77' title '" << (v.best.detected ? "fitted band" : "weak band (below the confidence or rotation bar)") << "'";
   gp << '\n';
   gp.close();
   run_gnuplot(dir, stem + ".gp");

@@ -62,6 +62,7 @@ TEST_CASE("planted bands: inclination within 2 deg and thickness within 20 %", "
       std::printf("planted %2.0f deg %4.1f d50: found %6.2f deg %5.2f d50 eta2 %.3f z %.1f confidence %.3f\n",
                   alpha, h, v.best.inclination_deg, v.best.thickness_d50, v.best.eta2, v.best.z, v.best.confidence);
       REQUIRE(v.best.detected);
+      CHECK(v.best.rotation_ratio > 3.0);
       CHECK(std::abs(v.best.inclination_deg - alpha) < 2.0);
       CHECK(std::abs(v.best.thickness_d50 - h) < 0.2 * h);
       CHECK_FALSE(v.second.detected);
@@ -79,6 +80,30 @@ TEST_CASE("a field with no band reports none", "[band]") {
   CHECK_FALSE(r.plane.detected);
   CHECK(r.pattern == "none");
   CHECK(r.chosen() == nullptr);
+}
+
+TEST_CASE("a broad slab whose grains turn only a little more than the rest is a weak band, not a band", "[band]") {
+  // ranks see order, not size: a slab 12 d50 thick (four tenths of the grains) adding a
+  // spin as large as the background's noise passes z and the confidence, yet its grains
+  // turn about 1.6 times as much as the rest, not the 5-17 times of seed 000's bands
+  PlantedBand mild = x13_band(60, 12);
+  mild.spin = Vec3(0, 0.05, 0);
+  const RotationField f = synthetic_field(30, 6, 30, {mild}, 5);
+  BandOptions ranks_only;
+  ranks_only.min_rotation_ratio = 0;
+  const ViewBands by_ranks = detect_bands(f, ranks_only).views[1];
+  const BandReport r = detect_bands(f);
+  const ViewBands& v = r.views[1];
+  std::printf("mild slab: %.2f deg %.2f d50, z %.1f confidence %.3f rotation ratio %.2f\n", v.best.inclination_deg,
+              v.best.thickness_d50, v.best.z, v.best.confidence, v.best.rotation_ratio);
+  REQUIRE(by_ranks.best.detected);  // the first two bars alone would call it a band
+  CHECK(v.best.significant);
+  CHECK(std::abs(v.best.inclination_deg - 60) < 3.0);
+  CHECK(v.best.rotation_ratio > 1.2);
+  CHECK(v.best.rotation_ratio < 2.0);
+  CHECK_FALSE(v.best.detected);
+  CHECK(std::string(v.best.status()) == "weak");
+  CHECK(r.pattern == "none");
 }
 
 TEST_CASE("two conjugate bands are both found", "[band]") {
