@@ -167,6 +167,7 @@ void World::finalize() {
   if (!(settings.dt > 0)) throw std::invalid_argument("the time step must be positive");
   wall_force.assign(walls.size(), Vec3::Zero());
   wall_contact_count.assign(walls.size(), 0);
+  wall_contact_velocity.assign(walls.size(), 0.0);
   max_stiffness_ = max_contact_stiffness();
   finalized_ = true;
   update_sub_positions();
@@ -432,6 +433,8 @@ void World::compute_contact_forces() {
   struct WallSum {
     Vec3 force = Vec3::Zero();  // on the wall
     double work = 0;            // J, by the wall on the particles this step
+    double fn = 0;              // N, sum of the normal force magnitudes
+    double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
     int touching = 0;
   };
   // scratch of the calling thread, kept between steps: no allocation in the step once
@@ -483,6 +486,8 @@ void World::compute_contact_forces() {
       WallSum& ws = sums[c.sub_b];
       ws.force -= out.force;
       ws.work += out.force[w.axis] * w.velocity * dt;
+      ws.fn += out.fn;
+      ws.fn_velocity += out.fn * velocity[b][w.axis];
       ++ws.touching;
     }
     wall_worst[block] = block_worst;
@@ -492,13 +497,20 @@ void World::compute_contact_forces() {
 
   std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
   std::fill(wall_contact_count.begin(), wall_contact_count.end(), 0);
+  thread_local std::vector<WallSum> wall_total_scratch;
+  std::vector<WallSum>& wall_total = wall_total_scratch;
+  wall_total.assign(n_walls, WallSum{});
   for (size_t block = 0; block < wall_worst.size(); ++block)
     for (size_t i = 0; i < n_walls; ++i) {
       const WallSum& ws = wall_part[block * n_walls + i];
       wall_force[i] += ws.force;
       energy.wall_work += ws.work;
       wall_contact_count[i] += ws.touching;
+      wall_total[i].fn += ws.fn;
+      wall_total[i].fn_velocity += ws.fn_velocity;
     }
+  for (size_t i = 0; i < n_walls; ++i)
+    wall_contact_velocity[i] = wall_total[i].fn > 0 ? wall_total[i].fn_velocity / wall_total[i].fn : 0.0;
 }
 
 // Sum of the contact forces and moments on body i, in the fixed order of its contact

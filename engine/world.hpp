@@ -159,6 +159,10 @@ class World {
   std::vector<Wall> walls;
   std::vector<Vec3> wall_force;        // N, force of the particles on each wall, last step
   std::vector<int> wall_contact_count; // touching sub-sphere contacts on each wall, last step
+  // m/s, the mean velocity along each wall's axis of the bodies touching it at the last
+  // force evaluation, weighted by their normal contact forces (0 when none touch): the
+  // speed at which the wall keeps its contacts' overlaps, which the servo feeds forward
+  std::vector<double> wall_contact_velocity;
 
   std::vector<Contact> contacts;       // sub-sphere pairs, sorted by key
   std::vector<ContactLoad> loads;      // contacts[k]'s force at the last step

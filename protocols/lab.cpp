@@ -92,10 +92,10 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, std::o
 // Servo on all six walls until every wall stress is within `tol` of `stress` and the
 // unbalanced force index is below `max_unbalanced`. False if the budget ran out.
 bool consolidate_to(World& w, const WallBox& box, double stress, double cap, double alpha, double beta,
-                    bool dashpot_in_gain, double tol, double max_unbalanced, long max_steps, long& n,
+                    bool dashpot_in_gain, bool feed_forward, double tol, double max_unbalanced, long max_steps, long& n,
                     const std::function<void(long)>& after_step) {
   ServoAxis servo[3] = {{0, alpha, beta}, {1, alpha, beta}, {2, alpha, beta}};
-  for (ServoAxis& a : servo) a.dashpot_in_gain = dashpot_in_gain;
+  for (ServoAxis& a : servo) a.dashpot_in_gain = dashpot_in_gain, a.feed_forward = feed_forward;
   bool settled = false;
   for (;; ++n) {
     const Vec3 sig = wall_stresses(w, box);
@@ -236,7 +236,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         if (!compact_to(trial, box, s.stress, rate_now, mu, s.max_steps, k, {}))
           fail(s, "a trial compaction did not reach the stress within max_steps");
         k = 0;
-        if (!consolidate_to(trial, box, s.stress, cap, 0.2, 0, def.servo.dashpot_in_gain, 0.01, 0.02, s.max_steps, k, {}))
+        if (!consolidate_to(trial, box, s.stress, cap, 0.2, 0, def.servo.dashpot_in_gain, def.servo.feed_forward, 0.01, 0.02, s.max_steps, k, {}))
           fail(s, "a trial consolidation did not settle within max_steps");
         const double e = void_ratio(trial, box, sp.solid_volume);
         if (best_e < 0 || std::abs(e - s.target_void_ratio) < std::abs(best_e - s.target_void_ratio)) {
@@ -277,7 +277,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       }
     } else if (s.type == StageType::consolidation) {
       const double cap = wall_speed_for_rate(w, box, 0, 1e-3 / (sp.d50 * std::sqrt(rho / s.stress)));
-      if (!consolidate_to(w, box, s.stress, cap, s.servo_alpha, s.servo_beta, def.servo.dashpot_in_gain, s.tolerance, s.max_unbalanced,
+      if (!consolidate_to(w, box, s.stress, cap, s.servo_alpha, s.servo_beta, def.servo.dashpot_in_gain, def.servo.feed_forward, s.tolerance, s.max_unbalanced,
                           s.max_steps, n, each_step))
         fail(s, "the wall stresses did not settle within the tolerance within max_steps");
       consolidation_stress = s.stress;
@@ -296,6 +296,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       const double v_cap = def.servo.speed_factor * v_axial;
       ServoAxis servo2{1, def.servo.alpha, def.servo.beta}, servo3{2, def.servo.alpha, def.servo.beta};
       servo2.dashpot_in_gain = servo3.dashpot_in_gain = def.servo.dashpot_in_gain;
+      servo2.feed_forward = servo3.feed_forward = def.servo.feed_forward;
       const int frames = def.output.frames;
       int next_frame = 1;
       double i_sum = 0;

@@ -212,10 +212,11 @@ RunDef read_run(const Json& json) {
   }
   if (root.has("servo")) {
     const JsonNode sv = root.at("servo");
-    sv.allow_only({"alpha", "beta", "speed_factor", "gain"});
+    sv.allow_only({"alpha", "beta", "speed_factor", "gain", "feed_forward"});
     r.servo.alpha = sv.number_in("alpha", 0.8, 0, 10, true);
     r.servo.beta = sv.number_in("beta", 0.1, 0, 1);
-    r.servo.speed_factor = sv.number_in("speed_factor", 10, 0, 1e6, true);
+    r.servo.speed_factor = sv.number_in("speed_factor", 30, 0, 1e6, true);
+    r.servo.feed_forward = sv.boolean("feed_forward", true);
     r.servo.dashpot_in_gain = sv.choice("gain", "springs_and_dashpots", {"springs_and_dashpots", "springs"}) == "springs_and_dashpots";
   }
   if (root.has("output")) {

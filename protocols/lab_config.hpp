@@ -17,8 +17,9 @@
 //                                            // [2, 1, 1]: a prism twice as tall as wide)
 //     "seed": 1 },
 //   "stages": [ stage, ... ],
-//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 10,
-//             "gain": "springs_and_dashpots" | "springs"},   // protocols/servo.hpp
+//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 30,
+//             "gain": "springs_and_dashpots" | "springs",
+//             "feed_forward": true},   // protocols/servo.hpp (also in consolidation)
 //   "output": {"record_every": steps (200; while shearing a record's wall stresses are
 //              their means over these steps), "frames": number of frames over shearing (20)}
 // }
@@ -98,8 +99,12 @@ struct StageDef {
 struct ServoDef {
   double alpha = 0.8;         // proportional relaxation factor (protocols/servo.hpp; stable below 1)
   double beta = 0.1;          // integral factor per step
-  double speed_factor = 10;   // lateral wall speed cap, in axial wall speeds (shearing)
+  // lateral wall speed cap, in axial wall speeds (shearing); at 10 the walls, following
+  // the grains, met the cap in the deepest stick-slip collapse of a b = 1 run (sigma3
+  // 13 % low for a record); at 30 and 100 that run never reached it
+  double speed_factor = 30;
   bool dashpot_in_gain = true;  // "gain": "springs_and_dashpots" | "springs" (PFC's form)
+  bool feed_forward = true;     // walls move with the grains they touch (protocols/servo.hpp)
 };
 
 struct OutputDef {

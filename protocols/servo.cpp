@@ -26,6 +26,17 @@ double wall_contact_dashpot(const World& w, const WallBox& box, int axis) {
   return w.body_count() > 0 ? sum / w.body_count() : 0.0;
 }
 
+double ServoAxis::grain_speed(const World& w, const WallBox& box, int axis) const {
+  if (!feed_forward) return 0.0;
+  // inward is +axis for the lower wall, -axis for the upper one
+  const int lo = box.lo[axis], hi = box.hi[axis];
+  double sum = 0;
+  int walls = 0;
+  if (w.wall_contact_count[lo] > 0) sum += w.wall_contact_velocity[lo], ++walls;
+  if (w.wall_contact_count[hi] > 0) sum -= w.wall_contact_velocity[hi], ++walls;
+  return walls > 0 ? sum / walls : 0.0;
+}
+
 void ServoAxis::update(World& w, const WallBox& box, double target, double v_max) {
   const Vec3 l = box_lengths(w, box);
   const Vec3 s = wall_stresses(w, box);
@@ -37,7 +48,7 @@ void ServoAxis::update(World& w, const WallBox& box, double target, double v_max
   const double g = alpha * area / (per_wall * (kn * w.settings.dt + dashpot));
   const double err = target - s[axis];
   v_integral = std::clamp(v_integral + beta * g * err, -v_max, v_max);
-  set_axis_speed(w, box, axis, std::clamp(v_integral + g * err, -v_max, v_max));
+  set_axis_speed(w, box, axis, std::clamp(grain_speed(w, box, axis) + v_integral + g * err, -v_max, v_max));
 }
 
 }  // namespace granlab

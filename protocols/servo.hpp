@@ -1,8 +1,10 @@
 // protocols/servo.hpp -- stress control of a pair of opposite walls (design.md, seed 004
 // section 2.5.3; the PFC form of the gain, with the wall contacts' dashpots added).
 //
-//   v = v_i + G (sigma_target - sigma),   G = alpha A / (Nc (Kn dt + c))
+//   v = v_g + v_i + G (sigma_target - sigma),   G = alpha A / (Nc (Kn dt + c))
 //   v_i += beta G (sigma_target - sigma)                  (integral part, removes the lag)
+//   v_g = mean over the pair's walls of the inward velocity of the bodies touching each
+//         wall, weighted by their normal contact forces (World::wall_contact_velocity)
 // with A the current face area, Nc the mean number of contacts per wall of the pair (at
 // least 1), Kn the wall contact stiffness and c the normal dashpot of a wall contact, v
 // the inward speed of each wall (opposite walls move symmetrically), capped at
@@ -16,6 +18,15 @@
 // dt (their rotation limits it), r passes 1 and the walls ring at every step (seed P3
 // clumps: sigma3 35 % off its target). With the dashpot in G, a = alpha / (1 + r),
 // d = alpha r / (1 + r), stable for any r when alpha < 1.
+//
+// The feed-forward v_g moves the walls with the grains they hold, as a pressure membrane
+// does, so that the stress terms only correct the overlaps. Without it the integral part
+// has to learn every change of the specimen's own deformation rate: when a dense specimen
+// at b = 1 loses 80 % of sigma1 in a few hundred steps (stick-slip), its sigma3 faces
+// turn from expanding to contracting within that time, and the integral lagged by 2-3 %
+// of sigma3 for a record or two (seed 004's specimen at b = 1: 17 of 1,315 records over
+// 1 %). With v_g the same run holds sigma3 within 0.08 % in every record through eleven
+// falls of sigma1 by more than 30 % (benchmarks/RESULTS.md).
 #pragma once
 
 #include "../analysis/wall_stress.hpp"
@@ -29,9 +40,13 @@ struct ServoAxis {
   double beta = 0.1;    // integral factor per step (defaults from the tracking study in tests/test_lab.cpp)
   double v_integral = 0;  // m/s, the integral part (state)
   bool dashpot_in_gain = true;  // false: PFC's gain alpha A / (Kn Nc dt) (rings for small dt)
+  bool feed_forward = true;     // v_g above; false: the wall speed is the stress terms alone
   double dashpot = -1;    // N s/m, c of a wall contact (found at the first update)
   // Sets the two walls' velocities to bring the axis stress to `target`; v_max in m/s.
   void update(World& w, const WallBox& box, double target, double v_max);
+  // v_g: the inward speed that moves each wall with the bodies touching it (0 when the
+  // feed-forward is off or no body touches the pair)
+  double grain_speed(const World& w, const WallBox& box, int axis) const;
 };
 
 // The normal dashpot coefficient of a contact between a wall of `axis` and a body, N s/m,

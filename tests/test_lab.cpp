@@ -119,6 +119,48 @@ TEST_CASE("servo step response: a 10 % step of the target settles within 1 % wit
   for (int k = 0; k < 3; ++k) CHECK(std::abs(tail[k] / target - 1) < 0.01);
 }
 
+TEST_CASE("the servo's feed-forward is the inward speed of the grains on its walls, weighted by their normal forces", "[lab][servo]") {
+  // Six walls around three spheres: two pressed into the floor (z lower wall) with
+  // overlaps 1e-5 and 3e-5 m, moving along z at -0.01 and +0.02 m/s, one pressed into the
+  // ceiling with 2e-5 m, moving at -0.03 m/s; no dashpots, so Fn = Kn overlap. The x and y
+  // walls stand clear of every sphere.
+  World w;
+  Material m;
+  m.kn = 1e5;
+  m.ks = 0;
+  m.friction = 0;
+  m.damping_ratio = 0;
+  const int mat = w.add_material(m);
+  const double r = 1e-3;
+  const int t = w.add_template(test::sphere_template(r));
+  w.add_body(t, mat, Vec3(-3e-3, 0, r - 1e-5), Quat::Identity(), Vec3(0, 0, -0.01));
+  w.add_body(t, mat, Vec3(3e-3, 0, r - 3e-5), Quat::Identity(), Vec3(0, 0, 0.02));
+  w.add_body(t, mat, Vec3(0, 0, 10e-3 - r + 2e-5), Quat::Identity(), Vec3(0, 0, -0.03));
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      Wall wall;
+      wall.axis = axis;
+      wall.side = side;
+      wall.position = axis == 2 ? (side ? 10e-3 : 0.0) : (side ? 8e-3 : -8e-3);
+      wall.material = mat;
+      w.add_wall(wall);
+    }
+  w.settings.dt = 1e-7;
+  w.finalize();
+  w.compute_contact_forces();
+  const WallBox box = find_wall_box(w);
+  const double floor_v = (1e-5 * -0.01 + 3e-5 * 0.02) / (1e-5 + 3e-5);  // 0.0125 m/s
+  CHECK(w.wall_contact_velocity[box.lo[2]] == Approx(floor_v).epsilon(1e-12));
+  CHECK(w.wall_contact_velocity[box.hi[2]] == Approx(-0.03).epsilon(1e-12));
+  CHECK(w.wall_contact_velocity[box.lo[0]] == 0.0);
+  ServoAxis z{2, 0.8, 0.1}, x{0, 0.8, 0.1};
+  // inward: +z for the floor, -z for the ceiling; the pair's walls move at their mean
+  CHECK(z.grain_speed(w, box, 2) == Approx(0.5 * (floor_v + 0.03)).epsilon(1e-12));
+  CHECK(x.grain_speed(w, box, 0) == 0.0);  // no grain on the x walls
+  z.feed_forward = false;
+  CHECK(z.grain_speed(w, box, 2) == 0.0);
+}
+
 TEST_CASE("the servo's gain counts the wall contacts' dashpots: at a small time step PFC's gain rings, this one holds", "[lab][servo]") {
   Json c = small_run("");
   c["time_step"] = {{"fraction", 0.1}};  // as slender clumps get it from their rotation
@@ -205,9 +247,12 @@ TEST_CASE("plane strain keeps eps2 = 0 and measures b, constant volume keeps V",
     const RunDef def = read_run(small_run(path));
     Specimen sp = build_specimen(def);
     MacroState last;
+    std::vector<double> b_values;  // past 0.5 % of axial strain
     RunCallbacks cb;
     cb.record = [&](const MacroRow& r) {
-      if (def.stages[r.stage].type == StageType::shear) last = r.state;
+      if (def.stages[r.stage].type != StageType::shear) return;
+      last = r.state;
+      if (r.state.eps[0] > 0.005) b_values.push_back(r.state.b);
     };
     run_stages(def, sp, cb);
     INFO(path);
@@ -216,8 +261,13 @@ TEST_CASE("plane strain keeps eps2 = 0 and measures b, constant volume keeps V",
     if (def.stages.back().path == ShearPath::constant_volume) {
       CHECK(std::abs(last.eps_v) < 1e-6);
     } else {
-      CHECK(last.b > 0.05);  // plane strain raises sigma2 above sigma3
-      CHECK(last.b < 0.9);
+      // plane strain raises sigma2 above sigma3; a single record of these 216 spheres
+      // swings with their stick-slip (b from -0.3 to 0.7 between records), the median not
+      REQUIRE(b_values.size() >= 5);
+      std::nth_element(b_values.begin(), b_values.begin() + b_values.size() / 2, b_values.end());
+      const double b_median = b_values[b_values.size() / 2];
+      CHECK(b_median > 0.05);
+      CHECK(b_median < 0.9);
     }
   }
 }
