@@ -12,6 +12,17 @@ inline ClumpTemplate sphere_template(double r) { return make_clump_template("sph
 
 inline double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
+// A linear-law grain material.
+inline Material linear_grain(double kn, double ks, double friction, double damping_ratio) {
+  Material m;
+  m.name = "grain";
+  m.kn = kn;
+  m.ks = ks;
+  m.friction = friction;
+  m.damping_ratio = damping_ratio;
+  return m;
+}
+
 // A rigid wall material for the given law (rigid: adds no compliance).
 inline Material rigid_wall(ContactModel model, double friction) {
   Material w;

@@ -14,13 +14,7 @@ struct SlidingRow {
   std::vector<Vec3> force_history;
   long pair_slip = 0, pair_stick = 0, wall_slip = 0, wall_stick = 0;  // contact-steps
   explicit SlidingRow(bool rebuild_every_step) {
-    Material m;
-    m.name = "grain";
-    m.kn = 1e4;
-    m.ks = 0.8e4;
-    m.friction = 0.3;
-    m.damping_ratio = 0.2;
-    const int mat = w.add_material(m);
+    const int mat = w.add_material(test::linear_grain(1e4, 0.8e4, 0.3, 0.2));
     const double r = 1e-3;
     const int t = w.add_template(test::sphere_template(r));
     const int clump = w.add_template(make_clump_template("dimer", {{Vec3(0, -0.5e-3, 0), r}, {Vec3(0, 0.5e-3, 0), r}}));

@@ -125,12 +125,7 @@ TEST_CASE("the servo's feed-forward is the inward speed of the grains on its wal
   // ceiling with 2e-5 m, moving at -0.03 m/s; no dashpots, so Fn = Kn overlap. The x and y
   // walls stand clear of every sphere.
   World w;
-  Material m;
-  m.kn = 1e5;
-  m.ks = 0;
-  m.friction = 0;
-  m.damping_ratio = 0;
-  const int mat = w.add_material(m);
+  const int mat = w.add_material(test::linear_grain(1e5, 0, 0, 0));
   const double r = 1e-3;
   const int t = w.add_template(test::sphere_template(r));
   w.add_body(t, mat, Vec3(-3e-3, 0, r - 1e-5), Quat::Identity(), Vec3(0, 0, -0.01));
