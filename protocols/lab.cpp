@@ -292,6 +292,12 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       record();
       if (cb.shear_start) cb.shear_start(w);
       if (cb.frame) cb.frame(w);
+      // the servo errors are reported for the targets a servo holds: sigma3 on every path
+      // but constant volume (whose lateral walls follow the volume), b on the true
+      // triaxial path (its named cases b = 0 and 1 included)
+      const bool holds_sigma3 = s.path != ShearPath::constant_volume;
+      sum.servo_sigma3 = holds_sigma3;
+      sum.servo_b = s.path == ShearPath::true_triaxial;
       const double v_axial = 0.5 * rate_now * ref.lengths[0];
       const double v_cap = def.servo.speed_factor * v_axial;
       ServoAxis servo2{1, def.servo.alpha, def.servo.beta}, servo3{2, def.servo.alpha, def.servo.beta};
@@ -347,7 +353,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         const Vec3 sig_step = wall_stresses(w, box);
         sig_sum += sig_step;
         ++sig_count;
-        if ((ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
+        if (holds_sigma3 && (ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
           sum.max_sigma3_error_step = std::max(sum.max_sigma3_error_step, std::abs(sig_step[2] / sigma3 - 1));
           if (s.path == ShearPath::true_triaxial && std::abs(sig_step[0] - sig_step[2]) > 0)
             sum.max_b_error_step = std::max(sum.max_b_error_step, std::abs(b_value(sig_step) - s.b));
@@ -361,7 +367,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
           shear.push_back(m);
           i_sum += m.inertial_number;
           ++i_count;
-          if (m.eps[0] > 0.005) {
+          if (holds_sigma3 && m.eps[0] > 0.005) {
             sum.max_sigma3_error = std::max(sum.max_sigma3_error, std::abs(m.sigma[2] / sigma3 - 1));
             if (s.path == ShearPath::true_triaxial) sum.max_b_error = std::max(sum.max_b_error, std::abs(m.b - s.b));
           }
@@ -459,10 +465,10 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"inertial_number", sum.inertial_number},
             {"kappa", sum.kappa},
             {"mean_b", sum.mean_b},
-            {"max_sigma3_error", sum.max_sigma3_error},
-            {"max_b_error", sum.max_b_error},
-            {"max_sigma3_error_step", sum.max_sigma3_error_step},
-            {"max_b_error_step", sum.max_b_error_step},
+            {"max_sigma3_error", sum.servo_sigma3 ? Json(sum.max_sigma3_error) : Json(nullptr)},
+            {"max_b_error", sum.servo_b ? Json(sum.max_b_error) : Json(nullptr)},
+            {"max_sigma3_error_step", sum.servo_sigma3 ? Json(sum.max_sigma3_error_step) : Json(nullptr)},
+            {"max_b_error_step", sum.servo_b ? Json(sum.max_b_error_step) : Json(nullptr)},
             {"d50", sum.d50},
             {"prepared_void_ratio", sum.prepared_void_ratio},
             {"compaction_friction", sum.compaction_friction},

@@ -48,6 +48,8 @@ struct RunSummary {
   double max_b_error = 0;      // |b - b_target| (true triaxial)
   double max_sigma3_error_step = 0;
   double max_b_error_step = 0;
+  bool servo_sigma3 = false;   // a servo held sigma3 while shearing (summary.json: null if not)
+  bool servo_b = false;        // a servo held b (true triaxial; summary.json: null if not)
   double d50 = 0;
   double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
   double compaction_friction = 0;  // the compaction friction that reached it

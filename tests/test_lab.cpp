@@ -223,6 +223,8 @@ TEST_CASE("true triaxial shearing at b = 0.5 holds b and sigma3", "[lab][servo]"
   // example's 400 clumps hold them everywhere (its test below).
   CHECK(s3_err[s3_err.size() / 2] < 0.005);
   CHECK(s3_err[s3_err.size() * 9 / 10] < 0.01);
+  CHECK(s.servo_sigma3);
+  CHECK(s.servo_b);
   CHECK(s.max_sigma3_error < 0.02);
   CHECK(s.max_sigma3_error_step >= s.max_sigma3_error);
   CHECK(b_err[b_err.size() / 2] < 0.005);
@@ -249,8 +251,11 @@ TEST_CASE("plane strain keeps eps2 = 0 and measures b, constant volume keeps V",
       last = r.state;
       if (r.state.eps[0] > 0.005) b_values.push_back(r.state.b);
     };
-    run_stages(def, sp, cb);
+    const RunSummary s = run_stages(def, sp, cb);
     INFO(path);
+    // servo errors only for the targets a servo holds (null in summary.json otherwise)
+    CHECK(s.servo_sigma3 == (def.stages.back().path != ShearPath::constant_volume));
+    CHECK_FALSE(s.servo_b);
     CHECK(last.eps[0] >= 0.0099);
     CHECK(std::abs(last.eps[1]) < 1e-12);
     if (def.stages.back().path == ShearPath::constant_volume) {
