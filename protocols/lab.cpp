@@ -295,8 +295,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       // the servo errors are reported for the targets a servo holds: sigma3 on every path
       // but constant volume (whose lateral walls follow the volume), b on the true
       // triaxial path (its named cases b = 0 and 1 included)
-      const bool holds_sigma3 = s.path != ShearPath::constant_volume;
-      sum.servo_sigma3 = holds_sigma3;
+      sum.servo_sigma3 = s.path != ShearPath::constant_volume;
       sum.servo_b = s.path == ShearPath::true_triaxial;
       const double v_axial = 0.5 * rate_now * ref.lengths[0];
       const double v_cap = def.servo.speed_factor * v_axial;
@@ -353,9 +352,9 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         const Vec3 sig_step = wall_stresses(w, box);
         sig_sum += sig_step;
         ++sig_count;
-        if (holds_sigma3 && (ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
+        if (sum.servo_sigma3 && (ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > 0.005) {
           sum.max_sigma3_error_step = std::max(sum.max_sigma3_error_step, std::abs(sig_step[2] / sigma3 - 1));
-          if (s.path == ShearPath::true_triaxial && std::abs(sig_step[0] - sig_step[2]) > 0)
+          if (sum.servo_b && std::abs(sig_step[0] - sig_step[2]) > 0)
             sum.max_b_error_step = std::max(sum.max_b_error_step, std::abs(b_value(sig_step) - s.b));
         }
         if (n % every == 0) {
@@ -367,9 +366,9 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
           shear.push_back(m);
           i_sum += m.inertial_number;
           ++i_count;
-          if (holds_sigma3 && m.eps[0] > 0.005) {
+          if (sum.servo_sigma3 && m.eps[0] > 0.005) {
             sum.max_sigma3_error = std::max(sum.max_sigma3_error, std::abs(m.sigma[2] / sigma3 - 1));
-            if (s.path == ShearPath::true_triaxial) sum.max_b_error = std::max(sum.max_b_error, std::abs(m.b - s.b));
+            if (sum.servo_b) sum.max_b_error = std::max(sum.max_b_error, std::abs(m.b - s.b));
           }
         }
         if (frames > 0 && eps1 >= s.axial_strain * next_frame / frames) {

@@ -26,7 +26,7 @@ double wall_contact_dashpot(const World& w, const WallBox& box, int axis) {
   return w.body_count() > 0 ? sum / w.body_count() : 0.0;
 }
 
-double ServoAxis::grain_speed(const World& w, const WallBox& box, int axis) const {
+double ServoAxis::grain_speed(const World& w, const WallBox& box) const {
   if (!feed_forward) return 0.0;
   // inward is +axis for the lower wall, -axis for the upper one
   const int lo = box.lo[axis], hi = box.hi[axis];
@@ -48,7 +48,7 @@ void ServoAxis::update(World& w, const WallBox& box, double target, double v_max
   const double g = alpha * area / (per_wall * (kn * w.settings.dt + dashpot));
   const double err = target - s[axis];
   v_integral = std::clamp(v_integral + beta * g * err, -v_max, v_max);
-  set_axis_speed(w, box, axis, std::clamp(grain_speed(w, box, axis) + v_integral + g * err, -v_max, v_max));
+  set_axis_speed(w, box, axis, std::clamp(grain_speed(w, box) + v_integral + g * err, -v_max, v_max));
 }
 
 }  // namespace granlab

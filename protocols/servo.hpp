@@ -46,7 +46,7 @@ struct ServoAxis {
   void update(World& w, const WallBox& box, double target, double v_max);
   // v_g: the inward speed that moves each wall with the bodies touching it (0 when the
   // feed-forward is off or no body touches the pair)
-  double grain_speed(const World& w, const WallBox& box, int axis) const;
+  double grain_speed(const World& w, const WallBox& box) const;
 };
 
 // The normal dashpot coefficient of a contact between a wall of `axis` and a body, N s/m,

@@ -150,10 +150,10 @@ TEST_CASE("the servo's feed-forward is the inward speed of the grains on its wal
   CHECK(w.wall_contact_velocity[box.lo[0]] == 0.0);
   ServoAxis z{2, 0.8, 0.1}, x{0, 0.8, 0.1};
   // inward: +z for the floor, -z for the ceiling; the pair's walls move at their mean
-  CHECK(z.grain_speed(w, box, 2) == Approx(0.5 * (floor_v + 0.03)).epsilon(1e-12));
-  CHECK(x.grain_speed(w, box, 0) == 0.0);  // no grain on the x walls
+  CHECK(z.grain_speed(w, box) == Approx(0.5 * (floor_v + 0.03)).epsilon(1e-12));
+  CHECK(x.grain_speed(w, box) == 0.0);  // no grain on the x walls
   z.feed_forward = false;
-  CHECK(z.grain_speed(w, box, 2) == 0.0);
+  CHECK(z.grain_speed(w, box) == 0.0);
 }
 
 TEST_CASE("the servo's gain counts the wall contacts' dashpots: at a small time step PFC's gain rings, this one holds", "[lab][servo]") {
