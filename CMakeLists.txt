@@ -47,7 +47,7 @@ target_include_directories(granlab_analysis PRIVATE ${VORO_INCLUDE_DIR})
 
 add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
                                      protocols/specimen.cpp protocols/simulate.cpp
-                                     protocols/servo.cpp protocols/lab_config.cpp protocols/lab.cpp
+                                     protocols/servo.cpp protocols/membrane.cpp protocols/lab_config.cpp protocols/lab.cpp
                                      protocols/campaign.cpp protocols/shape_tool.cpp
                                      protocols/band_tool.cpp protocols/report.cpp)
 target_link_libraries(granlab_protocols PUBLIC granlab_analysis nlohmann_json::nlohmann_json)

@@ -25,12 +25,14 @@ double seconds_since(Clock::time_point t0) {
 // Per-block energy increments of the integration pass.
 struct IntegrationWork {
   double damping = 0, gravity = 0;      // global damping dissipation, gravity work
+  double external = 0;                  // work of the external loads
   double friction = 0, contact_damping = 0;  // contact dissipation gathered this step
   double max_displacement = 0;          // largest sub-sphere displacement since the rebuild
   bool finite = true;
   IntegrationWork& operator+=(const IntegrationWork& o) {
     damping += o.damping;
     gravity += o.gravity;
+    external += o.external;
     friction += o.friction;
     contact_damping += o.contact_damping;
     max_displacement = std::max(max_displacement, o.max_displacement);
@@ -151,6 +153,14 @@ int World::add_wall(const Wall& w) {
   return static_cast<int>(walls.size()) - 1;
 }
 
+void World::set_wall_active(int wall, bool active) {
+  if (wall < 0 || wall >= static_cast<int>(walls.size())) throw std::invalid_argument("set_wall_active: no such wall");
+  if (walls[wall].active == active) return;
+  walls[wall].active = active;
+  wall_force[wall] = Vec3::Zero();
+  rebuild_pending_ = true;
+}
+
 void World::finalize() {
   if (materials.empty()) throw std::invalid_argument("the world has no material");
   const size_t nm = materials.size();
@@ -217,11 +227,12 @@ void World::update_sub_positions() {
 }
 
 bool World::needs_rebuild() const {
-  if (settings.rebuild_every_step) return true;
+  if (settings.rebuild_every_step || rebuild_pending_) return true;
   // max_displacement_ (found while moving the bodies) bounds every sub-sphere's travel
   // since the last rebuild: centroid travel plus reach times the angle turned
   double wmax = 0;
-  for (size_t w = 0; w < walls.size(); ++w) wmax = std::max(wmax, std::abs(walls[w].position - wall_ref_[w]));
+  for (size_t w = 0; w < walls.size(); ++w)
+    if (walls[w].active) wmax = std::max(wmax, std::abs(walls[w].position - wall_ref_[w]));
   return 2 * max_displacement_ > settings.skin || max_displacement_ + wmax > settings.skin;
 }
 
@@ -229,6 +240,7 @@ void World::rebuild_neighbours() {
   const int n = body_count();
   const double skin = settings.skin;
   ++rebuild_count;
+  rebuild_pending_ = false;
 
   // 1. cell grid over the bounding spheres of the bodies
   double rmax = 0;
@@ -321,6 +333,7 @@ void World::rebuild_neighbours() {
       for (uint32_t a = si0; a < si1; ++a)
         for (size_t w = 0; w < walls.size(); ++w) {
           const Wall& wl = walls[w];
+          if (!wl.active) continue;
           const double d = (sub_position[a][wl.axis] - wl.position) * wl.normal_sign();
           if (d < sub_radius[a] + skin) wk.push_back((static_cast<uint64_t>(a) << 8) | w);
         }
@@ -495,7 +508,8 @@ void World::compute_contact_forces() {
   for (double x : wall_worst) worst = std::max(worst, x);
   max_overlap_ratio_seen_ = worst;
 
-  std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
+  for (size_t i = 0; i < n_walls; ++i)
+    if (walls[i].active) wall_force[i] = Vec3::Zero();  // an inactive wall's is its owner's
   std::fill(wall_contact_count.begin(), wall_contact_count.end(), 0);
   thread_local std::vector<WallSum> wall_total_scratch;
   std::vector<WallSum>& wall_total = wall_total_scratch;
@@ -562,6 +576,17 @@ void World::move_bodies() {
   const Vec3 g = settings.gravity;
   const GlobalDamping model = settings.damping;
   const double alpha = settings.damping_coefficient;
+  // the point loads, summed per body in their order (deterministic)
+  const bool external = !point_loads.empty();
+  if (external) {
+    load_force_.assign(n, Vec3::Zero());
+    load_torque_.assign(n, Vec3::Zero());
+    for (const PointLoad& l : point_loads) {
+      if (l.body >= static_cast<uint32_t>(n)) throw std::logic_error("a point load names no body");
+      load_force_[l.body] += l.force;
+      load_torque_[l.body] += (l.point - position[l.body]).cross(l.force);
+    }
+  }
   thread_local std::vector<IntegrationWork> part_scratch;  // as in compute_contact_forces
   std::vector<IntegrationWork>& part = part_scratch;
   part.assign((n + kReductionBlock - 1) / kReductionBlock, IntegrationWork{});
@@ -574,6 +599,7 @@ void World::move_bodies() {
       const Vec3 w_old = ang_velocity[i];
       Vec3 f = force[i] + m * g;
       Vec3 t = torque[i];
+      if (external) f += load_force_[i], t += load_torque_[i];
       Vec3 f_damp = Vec3::Zero(), t_damp = Vec3::Zero();
       if (model == GlobalDamping::local) {
         for (int k = 0; k < 3; ++k) {
@@ -619,6 +645,8 @@ void World::move_bodies() {
       orientation[i] = q;
       ang_velocity[i] = w_new;
       work.damping -= (f_damp.dot(0.5 * (v_old + v_new)) + t_damp.dot(0.5 * (w_old + w_new))) * dt;
+      if (external)
+        work.external += (load_force_[i].dot(0.5 * (v_old + v_new)) + load_torque_[i].dot(0.5 * (w_old + w_new))) * dt;
       rotation_accum[i] += w_new * dt;
       turn_since_rebuild_[i] += w_new.norm() * dt;
       work.max_displacement = std::max(work.max_displacement, (position[i] - ref_position_[i]).norm() +
@@ -639,6 +667,7 @@ void World::move_bodies() {
   const IntegrationWork total = ordered_sum(part, IntegrationWork{});
   energy.global_damping += total.damping;
   energy.gravity_work += total.gravity;
+  energy.external_work += total.external;
   energy.friction += total.friction;
   energy.contact_damping += total.contact_damping;
   max_displacement_ = total.max_displacement;

@@ -34,6 +34,10 @@ struct Wall {
   double position = 0;       // m, along the axis
   double velocity = 0;       // m/s, along the axis, set by the wall's owner
   int material = 0;          // index into World::materials
+  // false: a reference plane that takes no contacts, placed by its owner, whose
+  // wall_force the owner sets (the mean surface of a pressure membrane and the force of
+  // the particles on it, protocols/membrane.hpp); switch with World::set_wall_active
+  bool active = true;
   double normal_sign() const { return side == 0 ? 1.0 : -1.0; }
 };
 
@@ -61,6 +65,15 @@ struct ContactLoad {
 };
 static_assert(sizeof(ContactLoad) == 56, "ContactLoad layout changed: check cache use");
 
+// A force on a body from outside the contacts, acting at a point (world frame): it adds
+// its force and its moment about the centroid to the body's, and enters the Love-Weber
+// stress as a wall contact does.
+struct PointLoad {
+  uint32_t body;
+  Vec3 force;  // N
+  Vec3 point;  // m
+};
+
 struct Energy {
   double kinetic_translation = 0;  // J, at the half step (leapfrog)
   double kinetic_rotation = 0;     // J
@@ -70,9 +83,10 @@ struct Energy {
   double global_damping = 0;       // J, dissipated by global damping, accumulated
   double wall_work = 0;            // J, work done by the walls on the particles, accumulated
   double gravity_work = 0;         // J, work done by gravity, accumulated
+  double external_work = 0;        // J, work done by World::point_loads, accumulated
   // work in - (stored + dissipated): zero for an exact bookkeeping
   double balance_error() const {
-    return wall_work + gravity_work -
+    return wall_work + gravity_work + external_work -
            (kinetic_translation + kinetic_rotation + elastic + friction + contact_damping +
             global_damping);
   }
@@ -103,6 +117,9 @@ class World {
   int add_body(int tmpl, int material, const Vec3& position, const Quat& orientation,
                const Vec3& velocity = Vec3::Zero(), const Vec3& angular_velocity = Vec3::Zero());
   int add_wall(const Wall& w);
+  // A wall made inactive takes no contacts from the next step on (its contacts are
+  // dropped at a neighbour rebuild forced then), and its wall_force is left to its owner.
+  void set_wall_active(int wall, bool active);
   // Freezes the set-up: pair parameter table, first neighbour list and sub-sphere poses.
   // Call after the last add_* and before step(). Throws std::invalid_argument on an
   // inconsistent world (no time step, incompatible contact laws).
@@ -141,6 +158,10 @@ class World {
   std::vector<Vec3> ang_velocity;      // rad/s, world frame, at the half step
   std::vector<Vec3> force;             // N, total at the last force evaluation
   std::vector<Vec3> torque;            // N m, about the centroid, world frame
+  // Loads on the bodies from outside the contacts (a pressure membrane), set by their
+  // owner before a step and added to the contact forces in it (see PointLoad); their
+  // work goes to Energy::external_work.
+  std::vector<PointLoad> point_loads;
   std::vector<double> mass;            // kg
   std::vector<Vec3> inertia;           // kg m^2, principal moments (body frame)
   std::vector<int> body_template;
@@ -192,6 +213,8 @@ class World {
  private:
   friend struct WorldInternals;
   bool finalized_ = false;
+  bool rebuild_pending_ = false;       // a wall was switched: rebuild at the next step
+  std::vector<Vec3> load_force_, load_torque_;  // point_loads summed per body (scratch)
   // neighbour-list bookkeeping
   std::vector<Vec3> ref_position_;     // centroids at the last rebuild
   std::vector<double> turn_since_rebuild_;  // rad, sum |omega| dt since the last rebuild

@@ -3,6 +3,7 @@
 #include "../analysis/hdf5_output.hpp"
 #include "../analysis/micro_measures.hpp"
 #include "../clumps/scale.hpp"
+#include "membrane.hpp"
 #include "servo.hpp"
 #include "specimen.hpp"
 
@@ -285,6 +286,13 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       const double sigma3 = s.sigma3 ? *s.sigma3 : consolidation_stress;
       if (!(sigma3 > 0)) fail(s, "needs a consolidation stage before it, or sigma3");
       rate_now = rate_for(s, sigma3);
+      // a membrane replaces the sigma3 walls; laid on before the reference is taken (its
+      // walls keep their positions, so the box and e0 are those of the consolidated specimen)
+      std::optional<PressureMembrane> membrane;
+      if (s.membrane) {
+        membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
+        membrane->apply(w, box, sigma3);
+      }
       ref = reference_box(w, box);
       sum.e0 = void_ratio(w, box, sp.solid_volume);
       sum.kappa = kn / (sigma3 * sp.d50);
@@ -307,6 +315,12 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       double i_sum = 0;
       long i_count = 0;
       std::vector<MacroState> shear;
+      auto hold_sigma3 = [&]() {
+        if (membrane)
+          membrane->apply(w, box, sigma3);
+        else
+          servo3.update(w, box, sigma3, v_cap);
+      };
       Vec3 sig_sum = Vec3::Zero();  // wall stresses summed over the steps since the last record
       long sig_count = 0;
       for (;; ++n) {
@@ -318,16 +332,16 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
         const Vec3 sig = wall_stresses(w, box);
         switch (s.path) {
           case ShearPath::true_triaxial:
-            servo3.update(w, box, sigma3, v_cap);
+            hold_sigma3();
             servo2.update(w, box, sigma3 + s.b * (sig[0] - sigma3), v_cap);
             break;
           case ShearPath::plane_strain:
             set_axis_speed(w, box, 1, 0);
-            servo3.update(w, box, sigma3, v_cap);
+            hold_sigma3();
             break;
           case ShearPath::lateral_stress:
             servo2.update(w, box, *s.sigma2, v_cap);
-            servo3.update(w, box, sigma3, v_cap);
+            hold_sigma3();
             break;
           case ShearPath::constant_volume: {
             // after this step L1' = L1 - 2 v dt; choose L2', L3' so that L1' L2' L3' = V0

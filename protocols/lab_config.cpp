@@ -126,7 +126,7 @@ StageDef read_stage(const JsonNode& n, double material_friction) {
     s.max_unbalanced = n.number_in("max_unbalanced", 0.01, 0, 1, true);
   } else {
     n.allow_only({"type", "path", "b", "plane_strain", "sigma2", "sigma3", "strain_rate",
-                  "inertial_number", "axial_strain", "max_steps"});
+                  "inertial_number", "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell"});
     s.type = StageType::shear;
     const std::string path = n.choice("path", "true_triaxial",
                                       {"true_triaxial", "triaxial_compression", "triaxial_extension",
@@ -158,6 +158,12 @@ StageDef read_stage(const JsonNode& n, double material_friction) {
       s.sigma2 = n.number_in("sigma2", 0, 0, 1e12, true);
     }
     if (n.has("sigma3")) s.sigma3 = n.number_in("sigma3", 0, 0, 1e12, true);
+    s.membrane = n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane";
+    if (s.membrane && path == "constant_volume")
+      throw ConfigError(n.child_path("sigma3_boundary"), "a membrane holds sigma3, which a constant-volume path leaves free; use \"walls\"");
+    if (n.has("membrane_cell") && !s.membrane)
+      throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
+    s.membrane_cell = n.number_in("membrane_cell", 0.5, 0.05, 10, true);
     read_rate(n, s);
     s.axial_strain = n.number_in("axial_strain", 0.2, 0, 0.9, true);
     std::ostringstream label;

@@ -37,8 +37,12 @@
 //   {"type": "shear", "path": "true_triaxial" (with "b") | "triaxial_compression" |
 //    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
 //    bool) | "lateral_stress" (with "sigma2", "sigma3"),
-//    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N}
-// The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given.
+//    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N,
+//    "sigma3_boundary": "walls" | "membrane", "membrane_cell": 0.5 (d50)}
+// The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given:
+// with its two rigid walls under the servo ("walls", the default), or as a cell pressure
+// on a flexible membrane that replaces them ("membrane", protocols/membrane.hpp, with
+// cells of membrane_cell d50), as in Lade's cubical apparatus; not at constant volume.
 #pragma once
 
 #include "../engine/world.hpp"
@@ -87,6 +91,8 @@ struct StageDef {
   bool plane_strain = false;     // constant volume with eps2 = 0
   std::optional<double> sigma2, sigma3;
   double axial_strain = 0.2;
+  bool membrane = false;         // sigma3 through a pressure membrane instead of walls
+  double membrane_cell = 0.5;    // d50, the membrane's cell size
   // prepare
   double target_void_ratio = 0;
   double void_ratio_tolerance = 0.01;

@@ -326,6 +326,8 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
       {"/stages/0/stress", "high", "/stages/0/stress"},
       {"/stages/3/path", "torsion", "/stages/3/path"},
       {"/specimen/aspect", Json::array({2, 0, 1}), "/specimen/aspect/1"},
+      {"/stages/3/sigma3_boundary", "rubber", "/stages/3/sigma3_boundary"},
+      {"/stages/3/membrane_cell", 0.5, "/stages/3/membrane_cell"},  // without a membrane
   };
   for (const Case& k : cases) {
     Json c = good;
@@ -334,6 +336,15 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
     INFO(k.pointer << " -> " << r.err);
     CHECK(r.status == 2);
     CHECK(r.err.find(k.path + ":") != std::string::npos);
+  }
+  {
+    // a membrane holds sigma3, which the constant-volume path leaves free
+    Json cv = good;
+    cv["stages"][3] = {{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"}};
+    const Cli r = granlab_run(cv, out);
+    INFO(r.err);
+    CHECK(r.status == 2);
+    CHECK(r.err.find("/stages/3/sigma3_boundary:") != std::string::npos);
   }
   Json c = good;
   c["sweep"] = {{"/stages/9/b", {0.1}}};

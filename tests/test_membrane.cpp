@@ -1,0 +1,185 @@
+// The pressure membrane (protocols/membrane.hpp) and the engine's point loads: the loads
+// it puts on a hand-built packing, the exact response of a free body to a point load,
+// and a true triaxial run whose sigma3 faces are a membrane.
+#include "analysis/macro.hpp"
+#include "analysis/micro_measures.hpp"
+#include "analysis/stress.hpp"
+#include "harness.hpp"
+#include "lab_fixtures.hpp"
+#include "protocols/lab.hpp"
+#include "protocols/membrane.hpp"
+
+#include <catch2/catch.hpp>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace granlab;
+using granlab::test::small_run;
+
+namespace {
+
+// Eight spheres of radius 1 mm at x, y, z in {1, 3} mm, in a box of six walls at 0 and
+// 4 mm: each just touches its neighbours and the walls.
+struct EightSpheres {
+  World w;
+  WallBox box;
+  EightSpheres() {
+    const int mat = w.add_material(test::linear_grain(1e5, 1e5, 0.5, 0));
+    const int wall = w.add_material(test::rigid_wall(ContactModel::linear, 0));
+    const int t = w.add_template(test::sphere_template(1e-3));
+    for (double z : {1e-3, 3e-3})
+      for (double y : {1e-3, 3e-3})
+        for (double x : {1e-3, 3e-3}) w.add_body(t, mat, Vec3(x, y, z), Quat::Identity());
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        Wall x;
+        x.axis = axis;
+        x.side = side;
+        x.position = side == 0 ? 0 : 4e-3;
+        x.material = wall;
+        w.add_wall(x);
+      }
+    w.settings.dt = 1e-7;
+    w.finalize();
+    box = find_wall_box(w);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a membrane loads the outermost grain of each cell with p A / n at its top, and its walls read p", "[membrane]") {
+  EightSpheres e;
+  World& w = e.w;
+  const double p = 1e5;
+  PressureMembrane m(w, e.box, 2, 2e-3);  // 2 x 2 cells of 2 mm: one sphere column each
+  m.apply(w, e.box, p);
+  CHECK(m.cells() == std::array<int, 2>{2, 2});
+  CHECK(m.hit_cells(0) == 4);
+  CHECK(m.hit_cells(1) == 4);
+  CHECK_FALSE(w.walls[e.box.lo[2]].active);
+  CHECK_FALSE(w.walls[e.box.hi[2]].active);
+  CHECK(w.walls[e.box.lo[0]].active);
+  REQUIRE(w.point_loads.size() == 8);
+  const double f_cell = p * 16e-6 / 4;
+  for (const PointLoad& l : w.point_loads) {
+    const Vec3 c = w.position[l.body];
+    // the upper layer takes the max face's load downwards, the lower the min face's upwards
+    const double dir = c.z() > 2e-3 ? -1.0 : 1.0;
+    CHECK(l.force.x() == 0);
+    CHECK(l.force.y() == 0);
+    CHECK(l.force.z() == Approx(dir * f_cell).epsilon(1e-12));
+    // at the sphere's top (or bottom), on its line through the centre
+    CHECK((l.point - (c + Vec3(0, 0, -dir * 1e-3))).norm() < 1e-15);
+  }
+  // the walls stay where they were and read the pressure
+  CHECK(w.walls[e.box.lo[2]].position == Approx(0).margin(1e-15));
+  CHECK(w.walls[e.box.hi[2]].position == Approx(4e-3).epsilon(1e-12));
+  CHECK(wall_stresses(w, e.box)[2] == Approx(p).epsilon(1e-12));
+  // the upper layer lifted by 0.2 mm: the max face's mean surface, and its wall, follow
+  for (int i = 0; i < w.body_count(); ++i)
+    if (w.position[i].z() > 2e-3) {
+      w.position[i].z() += 2e-4;
+      w.sub_position[w.first_sub[i]] = w.position[i];
+    }
+  m.apply(w, e.box, p);
+  CHECK(w.walls[e.box.hi[2]].position == Approx(4.2e-3).epsilon(1e-12));
+  CHECK(w.walls[e.box.lo[2]].position == Approx(0).margin(1e-15));
+  CHECK(wall_stresses(w, e.box)[2] == Approx(p).epsilon(1e-12));
+  // cells of 1 mm: 4 x 4, each sphere under four of them, the same total
+  EightSpheres fine;
+  PressureMembrane m4(fine.w, fine.box, 2, 1e-3);
+  m4.apply(fine.w, fine.box, p);
+  CHECK(m4.cells() == std::array<int, 2>{4, 4});
+  REQUIRE(fine.w.point_loads.size() == 32);
+  double down = 0;
+  for (const PointLoad& l : fine.w.point_loads) down += std::min(l.force.z(), 0.0);
+  CHECK(down == Approx(-p * 16e-6).epsilon(1e-12));
+}
+
+TEST_CASE("a point load accelerates a free sphere at F / m, turns it by (x - c) x F / I, and its work is the kinetic energy", "[membrane][energy]") {
+  World w;
+  const double r = 1e-3, rho = 2650;
+  const int mat = w.add_material(test::linear_grain(1e5, 1e5, 0.5, 0));
+  const int t = w.add_template(test::sphere_template(r));
+  w.add_body(t, mat, Vec3::Zero(), Quat::Identity());
+  w.settings.dt = 1e-6;
+  w.finalize();
+  const Vec3 f(0, 0, -1e-3);
+  const Vec3 arm(0.5e-3, 0, 0);
+  const int n = 1000;
+  for (int k = 0; k < n; ++k) {
+    // the load follows the body (a membrane's load is set again before each step)
+    w.point_loads = {{0, f, w.position[0] + arm}};
+    w.step();
+  }
+  const double m = test::sphere_mass(r, rho);
+  const double inertia = 0.4 * m * r * r;
+  const double time = n * w.settings.dt;
+  CHECK((w.velocity[0] - f * time / m).norm() < 1e-9 * (f.norm() * time / m));
+  CHECK((w.ang_velocity[0] - arm.cross(f) * time / inertia).norm() < 1e-9 * (arm.cross(f).norm() * time / inertia));
+  w.update_energy_state();
+  const Energy& e = w.energy;
+  INFO("external work " << e.external_work << " J, kinetic " << e.kinetic_translation << " + " << e.kinetic_rotation);
+  CHECK(e.external_work > 0);
+  CHECK(std::abs(e.balance_error()) < 1e-9 * e.external_work);
+}
+
+TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactly, b, and the Love-Weber stress", "[membrane][lab]") {
+  const char* shear = R"({"type": "shear", "path": "true_triaxial", "b": 0.5, "inertial_number": 1e-3,
+                          "axial_strain": 0.02, "sigma3_boundary": "membrane"})";
+  const RunDef def = read_run(small_run(shear));
+  REQUIRE(def.stages.back().membrane);
+  CHECK(def.stages.back().membrane_cell == 0.5);
+  auto run = [&](int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    Specimen sp = build_specimen(def);
+    RunCallbacks cb;
+    cb.record = [&](const MacroRow& r) {
+      if (def.stages[r.stage].type == StageType::shear) shear_rows.push_back(r.state);
+    };
+    sum = run_stages(def, sp, cb);
+    omp_set_num_threads(saved);
+    return sp;
+  };
+  std::vector<MacroState> rows, rows2;
+  RunSummary s, s2;
+  Specimen sp = run(2, rows, s);
+  REQUIRE(rows.size() > 20);
+  // the membrane is laid on where the walls were: the first record is the consolidated state
+  CHECK(rows.front().eps.norm() == 0);
+  CHECK(rows.front().void_ratio == Approx(s.e0).epsilon(1e-12));
+  std::vector<double> b_err, lw3;
+  double s3_err = 0;
+  for (const MacroState& m : rows)
+    if (m.eps[0] > 0.005) {
+      s3_err = std::max(s3_err, std::abs(m.sigma[2] / 1e5 - 1));
+      b_err.push_back(std::abs(m.b - 0.5));
+      lw3.push_back(m.lw_sigma[2]);
+    }
+  REQUIRE(b_err.size() > 10);
+  std::sort(b_err.begin(), b_err.end());
+  double lw3_mean = 0;
+  for (double x : lw3) lw3_mean += x / lw3.size();
+  INFO("sigma3 error max " << s3_err << ", b error median " << b_err[b_err.size() / 2] << ", Love-Weber sigma3 mean "
+                           << lw3_mean << " Pa");
+  // the cell pressure is applied, not servoed: off only by the face's change of area in one step
+  CHECK(s3_err < 1e-4);
+  CHECK(s.max_sigma3_error < 1e-4);
+  CHECK(b_err[b_err.size() / 2] < 0.01);
+  // the membrane's loads are contacts of the Love-Weber stress: it reads the cell pressure
+  CHECK(std::abs(lw3_mean / 1e5 - 1) < 0.05);
+  // it works on the grains and the energy stays balanced
+  const Energy& e = sp.world->energy;
+  CHECK(e.external_work != 0);
+  CHECK(std::abs(e.balance_error()) < 0.01 * (std::abs(e.wall_work) + std::abs(e.external_work)));
+  // the same bits on one thread
+  run(1, rows2, s2);
+  REQUIRE(rows2.size() == rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    CHECK(macro_values(rows2[i]) == macro_values(rows[i]));
+    if (macro_values(rows2[i]) != macro_values(rows[i])) break;
+  }
+}
