@@ -433,3 +433,17 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
   CHECK(fs::exists(out / "run" / "band" / "band.json"));
   CHECK(fs::exists(out / "plots" / "sin_phi.png"));
 }
+
+TEST_CASE("every example campaign reads and expands: the examples are valid configs", "[lab][campaign][example]") {
+  int campaigns = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(GRANLAB_SOURCE_DIR) / "examples")) {
+    if (entry.path().extension() != ".json") continue;
+    INFO(entry.path().string());
+    const Json c = read_json_file(entry.path().string());
+    std::vector<CampaignRun> runs;
+    CHECK_NOTHROW(runs = expand_campaign(c));
+    CHECK(!runs.empty());
+    ++campaigns;
+  }
+  CHECK(campaigns >= 7);
+}
