@@ -430,6 +430,12 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
   const std::string report = std::string(GRANLAB_BINARY) + " report " + out.string() + " 2> /dev/null";
   REQUIRE(std::system(report.c_str()) == 0);
   CHECK(fs::exists(out / "report.html"));
+  {
+    std::ifstream md(out / "report.md");
+    const std::string page((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+    CHECK(page.find("| sigma3 faces |") != std::string::npos);
+    CHECK(page.find("| walls |") != std::string::npos);  // the quick example's sigma3 walls
+  }
   CHECK(fs::exists(out / "run" / "band" / "band.json"));
   CHECK(fs::exists(out / "plots" / "sin_phi.png"));
 }
