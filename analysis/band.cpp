@@ -165,6 +165,19 @@ struct Detector {
   const BandOptions& opt;
   double d50;
 
+  // The best slab's line inclination on the coarse ring alone (no null, no refinement),
+  // for the half-samples of the angle's spread (band.hpp, step 5).
+  double coarse_inclination(const std::vector<double>& u, const std::vector<char>& use, const std::vector<Vec3>& coarse,
+                            int h, int v) const {
+    const double coarse_step = 0.5;  // d50
+    const SlabSearch search{f.position, use, coarse_step * d50,
+                            std::max(1, static_cast<int>(std::round(opt.min_thickness_d50 / coarse_step))),
+                            static_cast<int>(std::round(opt.max_thickness_d50 / coarse_step)), opt.min_side_fraction};
+    const Band b = search.best(coarse, {&u})[0];
+    const double a = line_direction_deg(b.normal, h, v);
+    return std::min(a, 180.0 - a);
+  }
+
   // coarse search, its null, then the refinement
   // h, v: the view's axes (is_view), for the refinement of the line direction
   Band find(const std::vector<double>& u, const std::vector<char>& use, const std::vector<Vec3>& coarse,
@@ -297,6 +310,26 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     vb.best = det.find(u, all, coarse, true, vb.horizontal, vb.vertical, opt.seed + k);
     finish(vb.best);
     judge(vb.best, w, all);
+    if (vb.best.significant && opt.half_samples > 1) {
+      // the angle's spread: the same search on random halves of the particles
+      std::vector<double> incl;
+      uint64_t state = opt.seed + 1000 + k;
+      std::vector<size_t> order(n);
+      for (int r = 0; r < opt.half_samples; ++r) {
+        for (size_t i = 0; i < n; ++i) order[i] = i;
+        std::vector<char> half(n, 0);
+        for (size_t m = 0; m < n / 2; ++m) {
+          const size_t j = m + splitmix64(state) % (n - m);
+          std::swap(order[m], order[j]);
+          half[order[m]] = 1;
+        }
+        incl.push_back(det.coarse_inclination(u, half, coarse, vb.horizontal, vb.vertical));
+      }
+      std::sort(incl.begin(), incl.end());
+      const size_t cut = incl.size() / 20;  // 5 % off each end
+      vb.best.inclination_range = {incl[cut], incl[incl.size() - 1 - cut]};
+      vb.best.has_range = true;
+    }
     if (!vb.best.detected) continue;
     std::vector<char> outside(n);
     for (size_t i = 0; i < n; ++i) outside[i] = !vb.best.contains(f.position[i]);

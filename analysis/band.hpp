@@ -36,6 +36,13 @@
 //     found there (with its own null) whose direction differs by more than 20 deg is a
 //     second band, and the two are conjugate when they lean to opposite sides of the
 //     view's vertical axis at inclinations within 15 deg of each other.
+//  5. How well the angle is fixed (views, a band beyond chance): the coarse search is
+//     repeated on `half_samples` random halves of the particles; the 5-95 % range of
+//     their inclinations is `inclination_range`. It asks how much the angle depends on
+//     which grains are looked at: a sharp band in a wide specimen fixes it to a few
+//     degrees; a band as thick as the specimen is wide, or two competing zones, leave a
+//     wide range. (Half-samples spread about sqrt(2) wider than the full sample would;
+//     the range is a guide, not a confidence interval.)
 // Inclination: the acute angle between the band line and the view's horizontal axis
 // (X3 in X1-X3 and X2-X3, X2 in X1-X2), as in seed 004 (angle with sigma3).
 // Pattern (3D): "pyramid" when a band is found in X1-X3 and in X2-X3 or X1-X2 (the seed
@@ -72,6 +79,7 @@ struct BandOptions {
   double min_confidence = 0.05;
   double min_rotation_ratio = 2;    // mean rotation inside / outside of a detected band
   int directions_3d = 1500;         // coarse normals on the half sphere
+  int half_samples = 40;            // random halves for the angle's spread of a view's band
 };
 
 struct Band {
@@ -81,6 +89,10 @@ struct Band {
   double thickness_d50 = 0;
   double direction_deg = 0;    // views: the band line's angle from the horizontal axis, [0, 180)
   double inclination_deg = 0;  // views: acute angle to the horizontal axis; 3D: to the X2-X3 plane
+  // views, a significant best band: the 5-95 % range of the inclination over random
+  // halves of the particles (step 5); has_range says it is set
+  std::array<double, 2> inclination_range{0, 0};
+  bool has_range = false;
   double eta2 = 0;             // variance of the rotation ranks explained by the slab
   double null_eta2 = 0;        // mean eta2 of the best slab in permuted fields
   double z = 0;                // (eta2 - null mean) / null sd

@@ -22,6 +22,7 @@ Json band_json(const Band& b) {
           {"status", b.status()},
           {"inclination_deg", b.inclination_deg},
           {"direction_deg", b.direction_deg},
+          {"inclination_range_deg", b.has_range ? Json::array({b.inclination_range[0], b.inclination_range[1]}) : Json(nullptr)},
           {"thickness_d50", b.thickness_d50},
           {"confidence", b.confidence},
           {"rotation_ratio", b.rotation_ratio},
@@ -120,9 +121,10 @@ void plot_rotation_map(const fs::path& dir, const BandSource& s, const ViewBands
   if (v.best.significant) {
     write_band_lines(lines, v.best, v, centre, d50, reach);
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s %.1f deg to %s, %.1f d50 thick, confidence %.3f (z %.0f), rotation %.1fx the rest",
-                  v.best.detected ? "band" : "weak band", v.best.inclination_deg, axis_names[v.horizontal],
-                  v.best.thickness_d50, v.best.confidence, v.best.z, v.best.rotation_ratio);
+    std::snprintf(buf, sizeof buf, "%s %.1f deg (halves %.0f-%.0f) to %s, %.1f d50, confidence %.3f (z %.0f), rotation %.1fx",
+                  v.best.detected ? "band" : "weak band", v.best.inclination_deg, v.best.inclination_range[0],
+                  v.best.inclination_range[1], axis_names[v.horizontal], v.best.thickness_d50, v.best.confidence, v.best.z,
+                  v.best.rotation_ratio);
     label = buf;
     if (v.second.detected) {
       write_band_lines(lines, v.second, v, centre, d50, reach);

@@ -161,9 +161,14 @@ const Json& shown_band(const Json& band_json) {
 std::string band_angle(const Json& band_json) {
   const Json& b = shown_band(band_json);
   if (b.is_null()) return "none";
-  char buf[96];
+  char buf[128];
   const bool weak = b.value("status", "") == "weak";
-  std::snprintf(buf, sizeof buf, "%.1f (%s%s)", b["inclination_deg"].get<double>(),
+  // with the 5-95 % range over half-samples when the band came from a view
+  char range[48] = "";
+  if (b.contains("inclination_range_deg") && b["inclination_range_deg"].is_array())
+    std::snprintf(range, sizeof range, " [%.0f-%.0f]", b["inclination_range_deg"][0].get<double>(),
+                  b["inclination_range_deg"][1].get<double>());
+  std::snprintf(buf, sizeof buf, "%.1f%s (%s%s)", b["inclination_deg"].get<double>(), range,
                 weak ? "X1-X3" : b["from"].get<std::string>().c_str(), weak ? ", weak" : "");
   return buf;
 }
@@ -232,7 +237,8 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
   md << "# granlab report: " << title << "\n\n"
      << runs.size() << " run(s). Band: the X1-X3 view's band when one is found, else the 3D plane (band.json per run); "
      << "a weak band (beyond chance, z >= 5, but explaining less than 5 % of the rotation-rank variance) is marked weak; "
-     << "angles to the sigma3 (X3) direction. Theory: Mohr-Coulomb 45 + phi/2, Roscoe 45 + psi/2, Arthur 45 + (phi + psi)/4 "
+     << "angles to the sigma3 (X3) direction, with [the 5-95 % range of the angle over random halves of the grains]. "
+     << "Theory: Mohr-Coulomb 45 + phi/2, Roscoe 45 + psi/2, Arthur 45 + (phi + psi)/4 "
      << "from phi_max and psi_max.\n\n|";
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granlab report: " << title
        << "</title>\n<style>body{font-family:sans-serif;margin:2em} table{border-collapse:collapse} "
@@ -240,7 +246,7 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
           "<body>\n<h1>granlab report: "
        << title << "</h1>\n<p>" << runs.size()
        << " run(s). Band: the X1-X3 view's band when one is found, else the 3D plane; angles to the sigma3 (X3) "
-          "direction. Theory: Mohr-Coulomb 45 + phi/2, Roscoe 45 + psi/2, Arthur 45 + (phi + psi)/4.</p>\n<table><tr>";
+          "direction, with [the 5-95 % range of the angle over random halves of the grains]. Theory: Mohr-Coulomb 45 + phi/2, Roscoe 45 + psi/2, Arthur 45 + (phi + psi)/4.</p>\n<table><tr>";
   for (const std::string& h : table_header()) md << ' ' << h << " |", html << "<th>" << h << "</th>";
   md << "\n|";
   for (size_t k = 0; k < table_header().size(); ++k) md << "---|";

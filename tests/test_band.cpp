@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -59,11 +60,17 @@ TEST_CASE("planted bands: inclination within 2 deg and thickness within 20 %", "
       const RotationField f = synthetic_field(50, 6, 50, {x13_band(alpha, h)}, static_cast<uint32_t>(alpha * 100 + h));
       const BandReport r = detect_bands(f);
       const ViewBands& v = r.views[1];
-      std::printf("planted %2.0f deg %4.1f d50: found %6.2f deg %5.2f d50 eta2 %.3f z %.1f confidence %.3f\n",
-                  alpha, h, v.best.inclination_deg, v.best.thickness_d50, v.best.eta2, v.best.z, v.best.confidence);
+      std::printf("planted %2.0f deg %4.1f d50: found %6.2f deg (half-samples %.0f-%.0f) %5.2f d50 eta2 %.3f z %.1f confidence %.3f\n",
+                  alpha, h, v.best.inclination_deg, v.best.inclination_range[0], v.best.inclination_range[1],
+                  v.best.thickness_d50, v.best.eta2, v.best.z, v.best.confidence);
       REQUIRE(v.best.detected);
       CHECK(v.best.rotation_ratio > 3.0);
       CHECK(std::abs(v.best.inclination_deg - alpha) < 2.0);
+      // a sharp band in a wide field fixes its angle: every half of the grains sees it
+      REQUIRE(v.best.has_range);
+      CHECK(v.best.inclination_range[0] <= alpha + 2.0);
+      CHECK(v.best.inclination_range[1] >= alpha - 2.0);
+      CHECK(v.best.inclination_range[1] - v.best.inclination_range[0] <= 6.0);
       CHECK(std::abs(v.best.thickness_d50 - h) < 0.2 * h);
       CHECK_FALSE(v.second.detected);
       CHECK(r.pattern == "prism");
@@ -148,4 +155,24 @@ TEST_CASE("theory angles and the volume median diameter", "[band]") {
   // one grain of 2 outweighs seven of 1 (8 > 7): the volume median is 2
   CHECK(median_diameter({1, 1, 1, 1, 1, 1, 1, 2}) == Approx(2));
   CHECK(median_diameter({1, 1, 1, 1, 1, 1, 1, 1, 1, 2}) == Approx(1));
+}
+
+TEST_CASE("a faint band's angle varies over half-samples, a sharp band's does not", "[band]") {
+  // the same 60-deg band, 6 d50 thick, in a field 30 x 6 x 30, spinning 0.2 rad (sharp)
+  // and 0.03 rad (faint: the background's own rotations have an sd of 0.05)
+  std::array<double, 2> width{};
+  for (int k = 0; k < 2; ++k) {
+    PlantedBand b = x13_band(60.0, 6.0);
+    b.spin *= k == 0 ? 1.0 : 0.15;
+    const RotationField f = synthetic_field(30, 6, 30, {b}, 777);
+    const BandReport r = detect_bands(f);
+    const Band& best = r.views[1].best;
+    std::printf("60 deg, 6 d50, spin %.2f: found %6.2f deg, half-samples %.0f-%.0f, %s (z %.1f, confidence %.3f)\n",
+                b.spin.y(), best.inclination_deg, best.inclination_range[0], best.inclination_range[1], best.status(),
+                best.z, best.confidence);
+    REQUIRE(best.has_range);
+    width[k] = best.inclination_range[1] - best.inclination_range[0];
+  }
+  CHECK(width[0] <= 4.0);
+  CHECK(width[1] >= width[0] + 5.0);
 }
