@@ -165,15 +165,17 @@ struct Detector {
   const BandOptions& opt;
   double d50;
 
+  // The slab search at a bin of `step` d50 over the particles in `use`.
+  SlabSearch slab_search(const std::vector<char>& use, double step) const {
+    return {f.position, use, step * d50, std::max(1, static_cast<int>(std::round(opt.min_thickness_d50 / step))),
+            static_cast<int>(std::round(opt.max_thickness_d50 / step)), opt.min_side_fraction};
+  }
+
   // The best slab's line inclination on the coarse ring alone (no null, no refinement),
   // for the half-samples of the angle's spread (band.hpp, step 5).
   double coarse_inclination(const std::vector<double>& u, const std::vector<char>& use, const std::vector<Vec3>& coarse,
                             int h, int v) const {
-    const double coarse_step = 0.5;  // d50
-    const SlabSearch search{f.position, use, coarse_step * d50,
-                            std::max(1, static_cast<int>(std::round(opt.min_thickness_d50 / coarse_step))),
-                            static_cast<int>(std::round(opt.max_thickness_d50 / coarse_step)), opt.min_side_fraction};
-    const Band b = search.best(coarse, {&u})[0];
+    const Band b = slab_search(use, 0.5).best(coarse, {&u})[0];
     const double a = line_direction_deg(b.normal, h, v);
     return std::min(a, 180.0 - a);
   }
@@ -182,10 +184,7 @@ struct Detector {
   // h, v: the view's axes (is_view), for the refinement of the line direction
   Band find(const std::vector<double>& u, const std::vector<char>& use, const std::vector<Vec3>& coarse,
             bool is_view, int h, int v, uint64_t seed) const {
-    const double coarse_step = 0.5;  // d50
-    const SlabSearch search{f.position, use, coarse_step * d50,
-                            std::max(1, static_cast<int>(std::round(opt.min_thickness_d50 / coarse_step))),
-                            static_cast<int>(std::round(opt.max_thickness_d50 / coarse_step)), opt.min_side_fraction};
+    const SlabSearch search = slab_search(use, 0.5);  // bins of 0.5 d50
 
     // the data and, for the null, its ranks permuted among the particles taking part
     std::vector<size_t> taking;
@@ -223,10 +222,7 @@ struct Detector {
     } else {
       fine = normals_around(b.normal, 3.0, 0.5);
     }
-    const double fine_step = 0.1;  // d50
-    const SlabSearch refine{f.position, use, fine_step * d50,
-                            std::max(1, static_cast<int>(std::round(opt.min_thickness_d50 / fine_step))),
-                            static_cast<int>(std::round(opt.max_thickness_d50 / fine_step)), opt.min_side_fraction};
+    const SlabSearch refine = slab_search(use, 0.1);  // bins of 0.1 d50
     const Band r = refine.best(fine, {&u})[0];
     if (r.eta2 > b.eta2) {
       const double null_eta2 = b.null_eta2, z = b.z;
