@@ -3,8 +3,8 @@
 // Lade's cubical apparatus (Lade 1978), whose true triaxial tests seed 004 takes as its
 // benchmark (Lade & Wang 2001), loads sigma1 and sigma2 through rigid platens and sigma3
 // through the cell pressure acting on a rubber membrane. Six rigid walls force every
-// face to stay a plane that moves as a whole, which admits no sliding block: a band that
-// crosses a sigma3 face would need a step in it. The membrane lets that face take any
+// face to stay a plane that moves as a whole, which admits no single sliding block: a
+// band that crosses a sigma3 face would need a step in it. The membrane lets that face take any
 // shape, so that a band can cross it.
 //
 // The model: a frictionless membrane that carries the pressure p to the outermost grains
@@ -18,12 +18,15 @@
 // offset): a World::PointLoad, which the Love-Weber stress counts as a wall contact.
 // n_hit counts the cells some sub-sphere covers, so the face always takes p L_a L_b.
 //
+// The resting sub-spheres are found again after each neighbour rebuild (between two, no
+// sub-sphere moves half a skin) and their tops followed at every step.
+//
 // Measurement: the membrane's mean surface on each face is the mean over the covered
-// cells of their resting sub-sphere's top. The axis's two walls, made inactive, follow it: each is moved by the
-// change of its face's mean surface since the membrane was laid on, so the box's edge
-// length (and with it the strains, the volume and the void ratio of analysis/macro.hpp)
-// is continuous at the change of boundary, and its wall force is set to the force of
-// the particles on the membrane, so that wall_stresses reads p.
+// cells of their resting sub-sphere's top. The axis's two walls, made inactive, follow
+// it: each is moved by the change of its face's mean surface since the membrane was laid
+// on, so the box's edge length (and with it the strains, the volume and the void ratio
+// of analysis/macro.hpp) is continuous at the change of boundary, and its wall force is
+// set to the force of the particles on the membrane, so that wall_stresses reads p.
 #pragma once
 
 #include "../analysis/wall_stress.hpp"
