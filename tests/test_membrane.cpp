@@ -98,6 +98,49 @@ TEST_CASE("a membrane loads the outermost grain of each cell with p A / n at its
   CHECK(down == Approx(-p * 16e-6).epsilon(1e-12));
 }
 
+TEST_CASE("a membrane cell whose outermost grain lies deep behind the face still finds it", "[membrane]") {
+  // two columns of 1 mm spheres side by side in x, in a box 4 mm x 2 mm x 10 mm: column A
+  // is five spheres tall (top at 10 mm), column B one sphere (top at 2 mm), 8 mm behind
+  // the upper wall, past the depth of the first pass (two of the largest diameters)
+  World w;
+  const int mat = w.add_material(test::linear_grain(1e5, 1e5, 0.5, 0));
+  const int wall = w.add_material(test::rigid_wall(ContactModel::linear, 0));
+  const int t = w.add_template(test::sphere_template(1e-3));
+  for (double z : {1e-3, 3e-3, 5e-3, 7e-3, 9e-3}) w.add_body(t, mat, Vec3(1e-3, 1e-3, z), Quat::Identity());
+  const int lone = w.add_body(t, mat, Vec3(3e-3, 1e-3, 1e-3), Quat::Identity());
+  const double hi[3] = {4e-3, 2e-3, 10e-3};
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      Wall x;
+      x.axis = axis;
+      x.side = side;
+      x.position = side == 0 ? 0 : hi[axis];
+      x.material = wall;
+      w.add_wall(x);
+    }
+  w.settings.dt = 1e-7;
+  w.finalize();
+  const WallBox box = find_wall_box(w);
+  PressureMembrane m(w, box, 2, 2e-3);  // 2 x 1 cells, one per column
+  m.apply(w, box, 1e5);
+  REQUIRE(m.hit_cells(1) == 2);
+  bool lone_pushed_down = false;
+  for (const PointLoad& l : w.point_loads)
+    if (static_cast<int>(l.body) == lone && l.force.z() < 0) lone_pushed_down = true;
+  CHECK(lone_pushed_down);
+  // again after a rebuild, when the owners are found with the depth limit
+  w.rebuild_neighbours();
+  m.apply(w, box, 1e5);
+  lone_pushed_down = false;
+  for (const PointLoad& l : w.point_loads)
+    if (static_cast<int>(l.body) == lone && l.force.z() < 0) lone_pushed_down = true;
+  CHECK(lone_pushed_down);
+  CHECK(m.hit_cells(1) == 2);
+  // the upper face's mean surface: the tops at 10 and 2 mm, so the wall (laid on at 10 mm)
+  // stays where it was
+  CHECK(w.walls[box.hi[2]].position == Approx(10e-3).epsilon(1e-12));
+}
+
 TEST_CASE("a point load accelerates a free sphere at F / m, turns it by (x - c) x F / I, and its work is the kinetic energy", "[membrane][energy]") {
   World w;
   const double r = 1e-3, rho = 2650;
