@@ -7,25 +7,14 @@ namespace granlab {
 double unbalanced_force_index(const World& w) {
   double contact_sq = 0;
   long nc = 0;
-  for (const ContactLoad& c : w.loads) {
-    const double f2 = c.force.squaredNorm();
-    contact_sq += f2;
-    nc += f2 > 0;
-  }
-  // the body forces gathered at the last step; a wall made inactive since (a membrane
-  // laid on) still holds that step's contacts, which no longer act
-  std::vector<Vec3> net(w.force.begin(), w.force.end());
-  for (size_t k = 0; k < w.wall_loads.size(); ++k) {
-    const ContactLoad& c = w.wall_loads[k];
-    if (!w.walls[w.wall_contacts[k].sub_b].active) {
-      net[w.sub_body[w.wall_contacts[k].sub_a]] -= c.force;
-      continue;
+  for (const auto* list : {&w.loads, &w.wall_loads})
+    for (const ContactLoad& c : *list) {
+      const double f2 = c.force.squaredNorm();
+      contact_sq += f2;
+      nc += f2 > 0;
     }
-    const double f2 = c.force.squaredNorm();
-    contact_sq += f2;
-    nc += f2 > 0;
-  }
   if (nc == 0 || w.body_count() == 0) return 0;
+  std::vector<Vec3> net(w.force.begin(), w.force.end());  // contacts, then the point loads
   for (const PointLoad& l : w.point_loads) net[l.body] += l.force;
   double body_sq = 0;
   for (int i = 0; i < w.body_count(); ++i) body_sq += (net[i] + w.mass[i] * w.settings.gravity).squaredNorm();

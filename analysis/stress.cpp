@@ -29,7 +29,7 @@ ParticleStress particle_stresses(const World& w) {
   }
   for (size_t k = 0; k < w.wall_contacts.size(); ++k) {
     const Contact& c = w.wall_contacts[k];
-    if (!c.touching || !w.walls[c.sub_b].active) continue;  // an inactive wall's last contacts
+    if (!c.touching) continue;
     add_contact(w, w.sub_body[c.sub_a], w.wall_loads[k].force, w.wall_loads[k].point, out.sigma, out.moment);
   }
   for (const PointLoad& l : w.point_loads) add_contact(w, l.body, l.force, l.point, out.sigma, out.moment);

@@ -158,6 +158,22 @@ void World::set_wall_active(int wall, bool active) {
   if (walls[wall].active == active) return;
   walls[wall].active = active;
   wall_force[wall] = Vec3::Zero();
+  wall_contact_count[wall] = 0;
+  wall_contact_velocity[wall] = 0;
+  // the last step's record of its contacts no longer acts: take it out of the bodies'
+  // sums, so that what analysis reads of that step (Iuf, Love-Weber) is what holds now
+  for (size_t k = 0; k < wall_contacts.size(); ++k) {
+    Contact& c = wall_contacts[k];
+    if (static_cast<int>(c.sub_b) != wall || !c.touching) continue;
+    ContactLoad& load = wall_loads[k];
+    const uint32_t body = sub_body[c.sub_a];
+    force[body] -= load.force;
+    torque[body] -= (load.point - position[body]).cross(load.force);
+    --contact_count[body];
+    load.force = Vec3::Zero();
+    c.touching = 0;
+    c.spring = Vec3::Zero();
+  }
   rebuild_pending_ = true;
 }
 

@@ -117,8 +117,10 @@ class World {
   int add_body(int tmpl, int material, const Vec3& position, const Quat& orientation,
                const Vec3& velocity = Vec3::Zero(), const Vec3& angular_velocity = Vec3::Zero());
   int add_wall(const Wall& w);
-  // A wall made inactive takes no contacts from the next step on (its contacts are
-  // dropped at a neighbour rebuild forced then), and its wall_force is left to its owner.
+  // A wall made inactive takes no contacts from now on: its last step's contact forces
+  // are taken out of the bodies' force, torque and contact count, its records are
+  // dropped at a neighbour rebuild forced at the next step, and its wall_force is left
+  // to its owner.
   void set_wall_active(int wall, bool active);
   // Freezes the set-up: pair parameter table, first neighbour list and sub-sphere poses.
   // Call after the last add_* and before step(). Throws std::invalid_argument on an

@@ -21,9 +21,8 @@ PressureMembrane::PressureMembrane(World& w, const WallBox& box, int axis, doubl
   if (!(cell > 0)) throw std::invalid_argument("membrane: the cell size must be positive");
   const Vec3 l = box_lengths(w, box);
   n_ = {std::max(1, static_cast<int>(std::lround(l[a_] / cell))), std::max(1, static_cast<int>(std::lround(l[b_] / cell)))};
-  const size_t per_face = static_cast<size_t>(n_[0]) * n_[1];
-  owner_.assign(2 * per_face, -1);
-  top_.assign(2 * per_face, 0.0);
+  owner_.assign(2 * per_face(), -1);
+  top_.assign(2 * per_face(), 0.0);
   // lay it on: the walls' positions now are the membrane's reference
   find_owners(w, box, 1e300);
   const std::array<double, 2> mean = mean_surface();
@@ -41,7 +40,7 @@ void PressureMembrane::find_owners(const World& w, const WallBox& box, double de
   const double lo_a = w.walls[box.lo[a_]].position, lo_b = w.walls[box.lo[b_]].position;
   const double ha = (w.walls[box.hi[a_]].position - lo_a) / n_[0];
   const double hb = (w.walls[box.hi[b_]].position - lo_b) / n_[1];
-  const size_t per_face = static_cast<size_t>(n_[0]) * n_[1];
+  const size_t per_face = this->per_face();
   std::fill(owner_.begin(), owner_.end(), -1);
   // pass 0: the subs within `depth` of each face's wall; pass 1 (only if a cell found
   // none): every sub, for the cells still without one
@@ -88,11 +87,10 @@ void PressureMembrane::find_owners(const World& w, const WallBox& box, double de
 }
 
 std::array<double, 2> PressureMembrane::mean_surface() const {
-  const size_t per_face = static_cast<size_t>(n_[0]) * n_[1];
   std::array<double, 2> mean{0, 0};
   for (int f = 0; f < 2; ++f) {
     double sum = 0;
-    for (size_t c = f * per_face; c < (f + 1) * per_face; ++c)
+    for (size_t c = f * per_face(); c < (f + 1) * per_face(); ++c)
       if (owner_[c] >= 0) sum += top_[c];
     if (hits_[f] == 0) throw std::runtime_error("membrane: no grain under a face");
     mean[f] = sum / hits_[f];
@@ -110,11 +108,12 @@ void PressureMembrane::apply(World& w, const WallBox& box, double pressure) {
     find_owners(w, box, 4 * r_max_);
     owners_rebuild_ = w.rebuild_count;
   }
-  for (size_t c = 0; c < owner_.size(); ++c)
-    if (owner_[c] >= 0) top_[c] = outward(c < owner_.size() / 2 ? 0 : 1) * w.sub_position[owner_[c]][axis_] + w.sub_radius[owner_[c]];
+  const size_t per_face = this->per_face();
+  for (int f = 0; f < 2; ++f)
+    for (size_t c = f * per_face; c < (f + 1) * per_face; ++c)
+      if (owner_[c] >= 0) top_[c] = outward(f) * w.sub_position[owner_[c]][axis_] + w.sub_radius[owner_[c]];
   w.point_loads.clear();
   const Vec3 l = box_lengths(w, box);
-  const size_t per_face = static_cast<size_t>(n_[0]) * n_[1];
   const std::array<double, 2> mean = mean_surface();
   for (int f = 0; f < 2; ++f) {
     const double f_cell = pressure * l[a_] * l[b_] / hits_[f];

@@ -64,6 +64,7 @@ class PressureMembrane {
   // second pass over every sub then serves those cells)
   void find_owners(const World& w, const WallBox& box, double depth);
   std::array<double, 2> mean_surface() const;
+  size_t per_face() const { return static_cast<size_t>(n_[0]) * n_[1]; }
 };
 
 }  // namespace granlab
