@@ -33,6 +33,14 @@ ParticleStress particle_stresses(const World& w) {
     add_contact(w, w.sub_body[c.sub_a], w.wall_loads[k].force, w.wall_loads[k].point, out.sigma, out.moment);
   }
   for (const PointLoad& l : w.point_loads) add_contact(w, l.body, l.force, l.point, out.sigma, out.moment);
+  if (w.rolling_resistance()) {
+    for (size_t k = 0; k < w.contacts.size(); ++k) {
+      const Contact& c = w.contacts[k];
+      out.moment[w.sub_body[c.sub_b]] += w.couples[k];
+      out.moment[w.sub_body[c.sub_a]] -= w.couples[k];
+    }
+    for (size_t k = 0; k < w.wall_contacts.size(); ++k) out.moment[w.sub_body[w.wall_contacts[k].sub_a]] += w.wall_couples[k];
+  }
   for (int p = 0; p < n; ++p) out.sigma[p] /= w.templates[w.body_template[p]].volume;
   return out;
 }

@@ -8,8 +8,11 @@
 // the moment of the contact forces about the centroid (eq. 3.13-3.16):
 //   sigma^a_ij = (sigma_ij - sigma_ji) / 2,    M_k = sum_c ((x^c - x^p) x f^c)_k,
 //   sigma^a_ij = -eps_ijk M_k / (2 V^p)        (with the sign of sigma^p above).
-// Contact couples (rolling resistance) would add to M; the contact laws of this engine
-// transmit none yet, so M is the moment of the forces alone.
+// M also holds the contact couples c^c of rolling resistance (engine/material.hpp), so
+// it is the whole moment of the contacts on the particle, zero in static equilibrium;
+// the couples do not enter sigma^p, which is built from the forces alone (seed 001
+// eq. 3.12), so with rolling resistance sigma^a = +eps_ijk C_k / (2 V^p) at rest, C the
+// sum of the couples.
 // Specimen stress: sigma = (1/V) sum_p V^p sigma^p over the box volume V. Internal
 // contacts then enter through their branch vectors (Love 1927, Weber 1966); the wall
 // contacts close the boundary, so in equilibrium sigma equals the wall stresses.
@@ -23,7 +26,7 @@ namespace granlab {
 
 struct ParticleStress {
   std::vector<Mat3> sigma;   // Pa, per particle, compression positive
-  std::vector<Vec3> moment;  // N m, moment of the contact forces about the centroid
+  std::vector<Vec3> moment;  // N m, moment of the contact forces about the centroid, plus the contact couples
 };
 
 ParticleStress particle_stresses(const World& w);

@@ -60,4 +60,37 @@ ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, do
   return out;
 }
 
+double rolling_stiffness(const ContactParams& p, double eff_radius, double overlap) {
+  if (!(p.rolling_friction > 0)) return 0;
+  const double kt = p.model == ContactModel::linear
+                        ? p.ks
+                        : 8 * p.g_star * std::sqrt(eff_radius * std::max(overlap, 0.0));
+  return p.rolling_stiffness * kt * eff_radius * eff_radius;
+}
+
+RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn,
+                             const Vec3& rel_omega, double dt, Vec3& moment) {
+  const Vec3& n = g.normal;
+  const double kr = rolling_stiffness(p, g.eff_radius, g.overlap);
+  // turn the stored couple into the current contact plane, keeping its length
+  const double old_len = moment.norm();
+  moment -= moment.dot(n) * n;
+  const double new_len = moment.norm();
+  if (new_len > 0) moment *= old_len / new_len;
+
+  const Vec3 rolling = rel_omega - rel_omega.dot(n) * n;  // twisting is free
+  moment -= kr * dt * rolling;
+  RollingOutput out;
+  out.plastic_work = 0;
+  const double cap = p.rolling_friction * g.eff_radius * std::max(fn, 0.0);
+  const double len = moment.norm();
+  if (len > cap) {
+    if (kr > 0) out.plastic_work = cap * (len - cap) / kr;
+    moment *= len > 0 ? cap / len : 0.0;
+  }
+  out.moment = moment;
+  out.elastic_energy = kr > 0 ? 0.5 * moment.squaredNorm() / kr : 0.0;
+  return out;
+}
+
 }  // namespace granlab

@@ -36,4 +36,21 @@ struct ContactOutput {
 ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, double dt,
                             Vec3& spring);
 
+// Rolling resistance (material.hpp): the rolling stiffness Kr (N m/rad) of a touching
+// contact; 0 when the pair has no rolling friction.
+double rolling_stiffness(const ContactParams& p, double eff_radius, double overlap);
+
+struct RollingOutput {
+  Vec3 moment;            // N m, the couple on B (A receives its opposite)
+  double elastic_energy;  // J, stored in the rolling spring now
+  double plastic_work;    // J, dissipated by rolling slip during this step
+};
+
+// One step of the rolling spring. `moment` is the stored couple on B (world frame, the
+// contact's rolling history): turned into the current contact plane keeping its length,
+// incremented by -Kr omega_r dt with omega_r the rolling part of rel_omega
+// (omega_B - omega_A), capped at mu_r R* fn. Call only when p.rolling_friction > 0.
+RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn,
+                             const Vec3& rel_omega, double dt, Vec3& moment);
+
 }  // namespace granlab

@@ -31,6 +31,8 @@ ContactParams pair_params(const Material& a, const Material& b) {
   p.model = a.model;
   p.friction = std::min(a.friction, b.friction);
   p.tension_cutoff = a.tension_cutoff && b.tension_cutoff;
+  p.rolling_friction = std::min(a.rolling_friction, b.rolling_friction);
+  if (p.rolling_friction > 0) p.rolling_stiffness = 0.5 * (a.rolling_stiffness + b.rolling_stiffness);
   p.damping_ratio = mean_over_deformable(a, b, a.damping_ratio, b.damping_ratio);
   p.tangential_damping_ratio =
       mean_over_deformable(a, b, a.tangential_damping_ratio, b.tangential_damping_ratio);

@@ -17,6 +17,20 @@
 //                  Hertz-dashpot equation has a velocity-independent restitution).
 // The normal force never pulls (tension cut-off: Fn = max(0, Fn)) unless the law's
 // `tension_cutoff` is switched off (it exists for the closed-form damping checks).
+//
+// Rolling resistance (optional, either law; off when rolling_friction = 0): a contact
+// couple from an elastic-plastic rolling spring (Iwashita & Oda 1998; Ai et al. 2011,
+// Powder Technol. 206, model C without its dashpot; PFC's rolling-resistance linear
+// model):
+//   dM = -Kr * omega_r * dt,  |M| <= mu_r * R* * Fn,  Kr = beta_r * Kt * R*^2
+// omega_r is the rolling part of the relative angular velocity (omega_B - omega_A less
+// its component along the normal: twisting is free), R* the effective radius of the
+// two sub-spheres (a wall: the sub-sphere's radius), Kt the tangential stiffness (Ks,
+// or Mindlin's 8 G* a), mu_r the rolling friction coefficient and beta_r the rolling
+// stiffness factor. M acts on B, -M on A: a pure couple. For a clump it acts between
+// the sub-spheres of two clumps; the clumps' shape already resists rolling, and mu_r
+// adds what the sub-spheres' smooth outline lacks (the angularity of real grains).
+// Its plastic work is slip dissipation (Energy::friction), its spring energy elastic.
 #pragma once
 
 #include <string>
@@ -41,6 +55,8 @@ struct Material {
   bool rigid = false;           // walls: infinitely stiff, they add no compliance
   bool tension_cutoff = true;   // normal force clipped at zero
   bool tangential_damping = true;  // Hertz-Mindlin: tangential dashpot with the normal's beta
+  double rolling_friction = 0;       // -, mu_r of the rolling resistance (0: none)
+  double rolling_stiffness = 1;      // -, beta_r: Kr = beta_r Kt R*^2
 };
 
 // Parameters of a contact between two materials, after the mixing rules:
@@ -50,6 +66,8 @@ struct Material {
 //   Hertz: 1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2, 1/G* = 2(2-nu1)(1+nu1)/E1 + ... (a rigid
 //     side adds nothing);
 //   friction: the smaller of the two mu (walls carry their own, seed 004 table 2);
+//     rolling friction likewise; the rolling stiffness factor: the mean over the sides
+//     that have rolling friction;
 //   damping ratio, restitution: the mean over the non-rigid sides.
 struct ContactParams {
   ContactModel model = ContactModel::linear;
@@ -62,6 +80,8 @@ struct ContactParams {
   double restitution = 1;
   bool tension_cutoff = true;
   bool hertz_tangential_damping = true;
+  double rolling_friction = 0;  // mu_r (0: no rolling resistance)
+  double rolling_stiffness = 1; // beta_r
 };
 
 // Throws std::invalid_argument when the two materials use different contact laws.

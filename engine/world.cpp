@@ -173,6 +173,10 @@ void World::set_wall_active(int wall, bool active) {
     load.force = Vec3::Zero();
     c.touching = 0;
     c.spring = Vec3::Zero();
+    if (rolling_) {
+      torque[body] -= wall_couples[k];
+      wall_couples[k] = Vec3::Zero();
+    }
   }
   rebuild_pending_ = true;
 }
@@ -195,6 +199,8 @@ void World::finalize() {
   wall_contact_count.assign(walls.size(), 0);
   wall_contact_velocity.assign(walls.size(), 0.0);
   max_stiffness_ = max_contact_stiffness();
+  rolling_ = false;
+  for (const ContactParams& p : pair_params) rolling_ = rolling_ || p.rolling_friction > 0;
   finalized_ = true;
   update_sub_positions();
   rebuild_neighbours();
@@ -357,11 +363,12 @@ void World::rebuild_neighbours() {
   }
 
   // 3. new records, with the history of the pairs that were candidates before
-  auto rebuild_list = [&](std::vector<Contact>& list, std::vector<ContactLoad>& load,
+  auto rebuild_list = [&](std::vector<Contact>& list, std::vector<ContactLoad>& load, std::vector<Vec3>& couple,
                           const std::vector<std::vector<uint64_t>>& keys, bool wall) {
     size_t total = 0;
     for (const auto& k : keys) total += k.size();
     std::vector<Contact> fresh(total);
+    std::vector<Vec3> fresh_couple(rolling_ ? total : 0, Vec3::Zero());
     size_t at = 0;
     for (const auto& k : keys)
       for (uint64_t key : k) fresh[at++].key = key;
@@ -379,13 +386,17 @@ void World::rebuild_neighbours() {
       r.overlap = 0;
       auto it = std::lower_bound(old.begin(), old.end(), r.key,
                                  [](const Contact& x, uint64_t key) { return x.key < key; });
-      if (it != old.end() && it->key == r.key) r = *it;
+      if (it != old.end() && it->key == r.key) {
+        r = *it;
+        if (rolling_) fresh_couple[c] = couple[it - old.begin()];
+      }
     }
     list.swap(fresh);
+    couple.swap(fresh_couple);
     load.assign(total, ContactLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f});
   };
-  rebuild_list(contacts, loads, pair_keys, false);
-  rebuild_list(wall_contacts, wall_loads, wall_keys, true);
+  rebuild_list(contacts, loads, couples, pair_keys, false);
+  rebuild_list(wall_contacts, wall_loads, wall_couples, wall_keys, true);
 
   // 4. body -> contacts index, in key order for a fixed summation order
   body_contact_start_.assign(n + 1, 0);
@@ -431,6 +442,7 @@ void World::compute_contact_forces() {
       c.overlap = sum - std::sqrt(dist2);
       load.force = Vec3::Zero();
       load.friction_work = load.damping_work = 0;
+      if (rolling_) couples[k] = Vec3::Zero();
       continue;
     }
     const double dist = std::sqrt(dist2);
@@ -444,11 +456,15 @@ void World::compute_contact_forces() {
     g.rel_velocity = vb - va;
     g.eff_mass = effective_mass(mass[ba], mass[bb]);
     g.eff_radius = ra * rb / sum;
-    const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
+    const ContactParams& params = pair_params[c.params];
+    const ContactOutput out = contact_force(params, g, dt, c.spring);
     c.touching = 1;
     c.overlap = g.overlap;
     load.force = out.force;
-    load.friction_work = static_cast<float>(out.friction_work);
+    double plastic = out.friction_work;
+    if (rolling_ && params.rolling_friction > 0)
+      plastic += rolling_moment(params, g, out.fn, ang_velocity[bb] - ang_velocity[ba], dt, couples[k]).plastic_work;
+    load.friction_work = static_cast<float>(plastic);
     load.damping_work = static_cast<float>(out.damping_work);
     worst = std::max(worst, g.overlap / std::min(ra, rb));
   }
@@ -492,6 +508,7 @@ void World::compute_contact_forces() {
         c.overlap = r - dist;
         load.force = Vec3::Zero();
         load.friction_work = load.damping_work = 0;
+        if (rolling_) wall_couples[k] = Vec3::Zero();
         continue;
       }
       ContactGeometry g;
@@ -505,11 +522,15 @@ void World::compute_contact_forces() {
       g.rel_velocity = velocity[b] + ang_velocity[b].cross(load.point - position[b]) - vw;
       g.eff_mass = mass[b];
       g.eff_radius = r;
-      const ContactOutput out = contact_force(pair_params[c.params], g, dt, c.spring);
+      const ContactParams& params = pair_params[c.params];
+      const ContactOutput out = contact_force(params, g, dt, c.spring);
       c.touching = 1;
       c.overlap = g.overlap;
       load.force = out.force;  // on the particle
-      load.friction_work = static_cast<float>(out.friction_work);
+      double plastic = out.friction_work;
+      if (rolling_ && params.rolling_friction > 0)  // walls do not turn
+        plastic += rolling_moment(params, g, out.fn, ang_velocity[b], dt, wall_couples[k]).plastic_work;
+      load.friction_work = static_cast<float>(plastic);
       load.damping_work = static_cast<float>(out.damping_work);
       block_worst = std::max(block_worst, g.overlap / r);
       WallSum& ws = sums[c.sub_b];
@@ -567,11 +588,17 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
     damp += 0.5 * c.damping_work;
     touching += c.force.squaredNorm() > 0;
   }
+  if (rolling_)
+    for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
+      const uint32_t entry = body_contact_entry_[e];
+      t += ((entry & 1u) ? 1.0 : -1.0) * couples[entry >> 1];
+    }
   for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
     const ContactLoad& c = wall_loads[k];
     if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
     f += c.force;
     t += (c.point - position[i]).cross(c.force);
+    if (rolling_) t += wall_couples[k];
     fric += c.friction_work;
     damp += c.damping_work;
     ++touching;
@@ -748,7 +775,8 @@ size_t World::memory_bytes() const {
   add(force), add(torque), add(mass), add(inertia), add(body_template), add(body_material);
   add(first_sub), add(rotation_accum), add(friction_dissipated), add(contact_count);
   add(sub_position), add(sub_offset), add(sub_radius), add(sub_body);
-  add(contacts), add(wall_contacts), add(loads), add(wall_loads), add(ref_position_), add(turn_since_rebuild_);
+  add(contacts), add(wall_contacts), add(loads), add(wall_loads), add(couples), add(wall_couples);
+  add(ref_position_), add(turn_since_rebuild_);
   add(body_reach_), add(body_contact_start_), add(body_contact_entry_), add(body_wall_start_);
   return bytes;
 }
@@ -768,11 +796,23 @@ void World::update_energy_state() {
     return 8.0 / 15.0 * p.e_star * a * c.overlap * c.overlap +
            0.5 * c.spring.squaredNorm() / (8 * p.g_star * a);
   };
-  for (const Contact& c : contacts) {
+  // the rolling springs: M^2 / (2 Kr)
+  auto rolling = [&](const Contact& c, const Vec3& m, double eff_radius) {
+    if (!c.touching) return 0.0;
+    const double kr = rolling_stiffness(pair_params[c.params], eff_radius, c.overlap);
+    return kr > 0 ? 0.5 * m.squaredNorm() / kr : 0.0;
+  };
+  for (size_t k = 0; k < contacts.size(); ++k) {
+    const Contact& c = contacts[k];
     const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
     el += elastic(c, ra * rb / (ra + rb));
+    if (rolling_) el += rolling(c, couples[k], ra * rb / (ra + rb));
   }
-  for (const Contact& c : wall_contacts) el += elastic(c, sub_radius[c.sub_a]);
+  for (size_t k = 0; k < wall_contacts.size(); ++k) {
+    const Contact& c = wall_contacts[k];
+    el += elastic(c, sub_radius[c.sub_a]);
+    if (rolling_) el += rolling(c, wall_couples[k], sub_radius[c.sub_a]);
+  }
   energy.kinetic_translation = kt;
   energy.kinetic_rotation = kr;
   energy.elastic = el;

@@ -60,7 +60,7 @@ static_assert(sizeof(Contact) == 56, "Contact record layout changed: check cache
 struct ContactLoad {
   Vec3 force;           // N, total contact force on B at the last step (0 if apart)
   Vec3 point;           // m, contact point at the last step
-  float friction_work;  // J, slip dissipation during the last step (shared by both bodies)
+  float friction_work;  // J, slip dissipation (sliding and rolling) during the last step (shared by both bodies)
   float damping_work;   // J, dashpot dissipation during the last step
 };
 static_assert(sizeof(ContactLoad) == 56, "ContactLoad layout changed: check cache use");
@@ -77,8 +77,8 @@ struct PointLoad {
 struct Energy {
   double kinetic_translation = 0;  // J, at the half step (leapfrog)
   double kinetic_rotation = 0;     // J
-  double elastic = 0;              // J, stored in contact springs now
-  double friction = 0;             // J, dissipated by Coulomb slip, accumulated
+  double elastic = 0;              // J, stored in contact springs (and rolling springs) now
+  double friction = 0;             // J, dissipated by Coulomb slip and rolling slip, accumulated
   double contact_damping = 0;      // J, dissipated by contact dashpots, accumulated
   double global_damping = 0;       // J, dissipated by global damping, accumulated
   double wall_work = 0;            // J, work done by the walls on the particles, accumulated
@@ -191,6 +191,12 @@ class World {
   std::vector<ContactLoad> loads;      // contacts[k]'s force at the last step
   std::vector<Contact> wall_contacts;  // sub-sphere / wall, sorted by key
   std::vector<ContactLoad> wall_loads; // wall_contacts[k]'s force (on the particle)
+  // Rolling resistance (material.hpp), only when some pair has rolling friction at
+  // finalize (else empty): contacts[k]'s couple on side B at the last step, which is
+  // also its rolling history (zero while apart); wall_couples: on the particle.
+  std::vector<Vec3> couples;
+  std::vector<Vec3> wall_couples;
+  bool rolling_resistance() const { return rolling_; }
 
   Energy energy;
   double time = 0;                     // s
@@ -216,6 +222,7 @@ class World {
   friend struct WorldInternals;
   bool finalized_ = false;
   bool rebuild_pending_ = false;       // a wall was switched: rebuild at the next step
+  bool rolling_ = false;               // some pair has rolling friction (set at finalize)
   std::vector<Vec3> load_force_, load_torque_;  // point_loads summed per body (scratch)
   // neighbour-list bookkeeping
   std::vector<Vec3> ref_position_;     // centroids at the last rebuild

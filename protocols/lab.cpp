@@ -66,13 +66,17 @@ class GradingSampler {
 using Clock = std::chrono::steady_clock;
 
 // Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle
-// friction set to `friction` meanwhile (restored after). False if the budget ran out.
+// friction set to `friction` and the rolling friction to `rolling` meanwhile (restored
+// after). False if the budget ran out.
 bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
-                long max_steps, long& n, const std::function<void(long)>& after_step) {
-  std::vector<double> saved(w.pair_params.size());
+                std::optional<double> rolling, long max_steps, long& n, const std::function<void(long)>& after_step) {
+  std::vector<double> saved(w.pair_params.size()), saved_rolling(w.pair_params.size());
   for (size_t p = 0; p < saved.size(); ++p) {
     saved[p] = w.pair_params[p].friction;
+    saved_rolling[p] = w.pair_params[p].rolling_friction;
     if (friction) w.pair_params[p].friction = *friction;
+    // only where the pair has rolling resistance: a pair without it has no rolling history
+    if (rolling && saved_rolling[p] > 0) w.pair_params[p].rolling_friction = *rolling;
   }
   bool reached = false;
   for (;; ++n) {
@@ -86,7 +90,10 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, std::o
     if (after_step) after_step(n);
   }
   for (Wall& x : w.walls) x.velocity = 0;
-  for (size_t p = 0; p < saved.size(); ++p) w.pair_params[p].friction = saved[p];
+  for (size_t p = 0; p < saved.size(); ++p) {
+    w.pair_params[p].friction = saved[p];
+    w.pair_params[p].rolling_friction = saved_rolling[p];
+  }
   return reached;
 }
 
@@ -211,7 +218,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
     };
     if (s.type == StageType::compaction) {
       rate_now = rate_for(s, s.stress);
-      if (!compact_to(w, box, s.stress, rate_now, s.friction, s.max_steps, n, each_step))
+      if (!compact_to(w, box, s.stress, rate_now, s.friction, s.rolling_friction, s.max_steps, n, each_step))
         fail(s, "the mean stress did not reach the target within max_steps");
       if (s.void_ratio) {
         const double e = void_ratio(w, box, sp.solid_volume);
@@ -234,7 +241,7 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
       auto attempt = [&](double mu) {
         trial = loose;
         long k = 0;
-        if (!compact_to(trial, box, s.stress, rate_now, mu, s.max_steps, k, {}))
+        if (!compact_to(trial, box, s.stress, rate_now, mu, s.rolling_friction, s.max_steps, k, {}))
           fail(s, "a trial compaction did not reach the stress within max_steps");
         k = 0;
         if (!consolidate_to(trial, box, s.stress, cap, 0.2, 0, def.servo.dashpot_in_gain, def.servo.feed_forward, 0.01, 0.02, s.max_steps, k, {}))

@@ -80,7 +80,7 @@ StageDef read_stage(const JsonNode& n, double material_friction) {
   s.label = type;
   if (type == "prepare") {
     n.allow_only({"type", "void_ratio", "stress", "tolerance", "friction", "trials", "strain_rate",
-                  "inertial_number", "max_steps"});
+                  "inertial_number", "max_steps", "rolling_friction"});
     s.type = StageType::prepare;
     for (const char* k : {"void_ratio", "stress"})
       if (!n.has(k)) throw ConfigError(n.child_path(k), "required key is missing");
@@ -96,14 +96,17 @@ StageDef read_stage(const JsonNode& n, double material_friction) {
         f.fail("expected 0 <= lowest < highest");
     }
     s.trials = static_cast<int>(n.integer("trials", 8, 2, 100));
+    if (n.has("rolling_friction")) s.rolling_friction = n.number_in("rolling_friction", 0, 0, 10);
     read_rate(n, s);
   } else if (type == "compaction") {
-    n.allow_only({"type", "stress", "strain_rate", "inertial_number", "friction", "void_ratio", "max_steps"});
+    n.allow_only({"type", "stress", "strain_rate", "inertial_number", "friction", "void_ratio", "max_steps",
+                  "rolling_friction"});
     s.type = StageType::compaction;
     s.stress = n.number_in("stress", 0, 0, 1e12, true);
     if (!n.has("stress")) throw ConfigError(n.child_path("stress"), "required key is missing");
     read_rate(n, s);
     if (n.has("friction")) s.friction = n.number_in("friction", 0, 0, 10);
+    if (n.has("rolling_friction")) s.rolling_friction = n.number_in("rolling_friction", 0, 0, 10);
     if (n.has("void_ratio")) {
       const JsonNode v = n.at("void_ratio");
       if (v.expect_array() != 2) v.fail("expected [lowest, highest]");

@@ -28,9 +28,12 @@
 //    "friction": [lo, hi] (compaction friction range; [0, the material's]), "trials": 8,
 //    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection on the compaction
 //    friction, each trial a compaction and consolidation of a copy of the loose specimen;
-//    summary.json reports the e0 reached and the friction used
+//    summary.json reports the e0 reached and the friction used; "rolling_friction" as in
+//    compaction
 //   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
-//    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional)}
+//    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional),
+//    "rolling_friction": mu_r during compaction (the material's; it applies where the
+//    material has rolling resistance, engine/material.hpp)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
 //   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
 //    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
@@ -79,6 +82,7 @@ struct StageDef {
   double strain_rate = 0;        // 1/s (0: from inertial_number)
   double inertial_number = 0;    // target I, used when strain_rate is 0
   std::optional<double> friction;         // compaction
+  std::optional<double> rolling_friction; // compaction and prepare: mu_r meanwhile
   std::optional<std::pair<double, double>> void_ratio;  // compaction check
   double tolerance = 0.005;      // consolidation
   double servo_alpha = 0.2;      // consolidation servo: proportional factor (no overshoot on a step)

@@ -7,7 +7,7 @@ namespace granlab {
 Material read_material(const JsonNode& node, const std::string& name) {
   node.allow_only({"model", "density", "friction", "kn", "ks", "damping_ratio",
                    "tangential_damping_ratio", "young", "poisson", "restitution", "rigid",
-                   "tension_cutoff", "tangential_damping"});
+                   "tension_cutoff", "tangential_damping", "rolling_friction", "rolling_stiffness"});
   Material m;
   m.name = name;
   const std::string model = node.choice("model", "linear", {"linear", "hertz_mindlin"});
@@ -16,6 +16,13 @@ Material read_material(const JsonNode& node, const std::string& name) {
   m.friction = node.number_in("friction", m.friction, 0, 1e3);
   m.rigid = node.boolean("rigid", false);
   m.tension_cutoff = node.boolean("tension_cutoff", true);
+  // rolling resistance (engine/material.hpp); the stiffness factor is bounded by 1 so
+  // that the rolling spring turns a clump no stiffer than its tangential springs do,
+  // which the time step is set from
+  m.rolling_friction = node.number_in("rolling_friction", 0, 0, 10);
+  if (node.has("rolling_stiffness") && !(m.rolling_friction > 0))
+    throw ConfigError(node.child_path("rolling_stiffness"), "needs a positive rolling_friction beside it");
+  m.rolling_stiffness = node.number_in("rolling_stiffness", 1, 0, 1, true);
   if (m.model == ContactModel::linear) {
     for (const char* k : {"young", "poisson", "restitution", "tangential_damping"})
       if (node.has(k)) throw ConfigError(node.child_path(k), "is a hertz_mindlin parameter; this material is linear");

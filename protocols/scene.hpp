@@ -8,7 +8,9 @@
 //                      "tangential_damping_ratio": (0)
 //       hertz_mindlin: "young": Pa, "poisson": -, "restitution": (1),
 //                      "tangential_damping": true (Tsuji tangential dashpot)
-//       "rigid": false (walls: no compliance), "tension_cutoff": true } },
+//       "rigid": false (walls: no compliance), "tension_cutoff": true,
+//       "rolling_friction": mu_r (0: none), "rolling_stiffness": beta_r (1, at most 1):
+//                      rolling resistance, engine/material.hpp } },
 //   "templates": { NAME: { "spheres": [[x, y, z, r], ...] } },   // metres, any frame
 //   "bodies": [ { "template": NAME, "material": NAME, "position": [x, y, z],
 //                 "orientation": [w, x, y, z] (identity), "velocity": [..] (0),

@@ -328,6 +328,9 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
       {"/specimen/aspect", Json::array({2, 0, 1}), "/specimen/aspect/1"},
       {"/stages/3/sigma3_boundary", "rubber", "/stages/3/sigma3_boundary"},
       {"/stages/3/membrane_cell", 0.5, "/stages/3/membrane_cell"},  // without a membrane
+      {"/material/rolling_friction", -0.1, "/material/rolling_friction"},
+      {"/material/rolling_stiffness", 0.5, "/material/rolling_stiffness"},  // without rolling friction
+      {"/stages/0/rolling_friction", "none", "/stages/0/rolling_friction"},
   };
   for (const Case& k : cases) {
     Json c = good;

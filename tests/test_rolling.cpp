@@ -1,0 +1,203 @@
+// Rolling resistance (engine/material.hpp): the rolling spring against its definition, a
+// sphere rolling to rest against the closed form, the energy books and determinism.
+#include "harness.hpp"
+#include "analysis/stress.hpp"
+#include "analysis/wall_stress.hpp"
+#include "protocols/specimen.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+using namespace granlab;
+
+TEST_CASE("the rolling spring: -Kr omega_r dt below the cap, mu_r R* Fn at it, twisting free", "[rolling]") {
+  ContactParams p;
+  p.model = ContactModel::linear;
+  p.kn = 1e5;
+  p.ks = 0.6e5;
+  p.rolling_friction = 0.1;
+  p.rolling_stiffness = 0.5;
+  ContactGeometry g;
+  g.normal = Vec3::UnitZ();
+  g.overlap = 1e-6;
+  g.eff_radius = 0.5e-3;
+  const double kr = 0.5 * 0.6e5 * 0.25e-6;
+  CHECK(rolling_stiffness(p, g.eff_radius, g.overlap) == Approx(kr).epsilon(1e-14));
+  const double fn = 0.2, dt = 1e-6;
+  const double cap = 0.1 * 0.5e-3 * fn;  // 1e-5 N m
+  Vec3 m = Vec3::Zero();
+
+  // a twist about the normal stores nothing
+  RollingOutput out = rolling_moment(p, g, fn, Vec3(0, 0, 50), dt, m);
+  CHECK(m.norm() == 0);
+  CHECK(out.plastic_work == 0);
+
+  // rolling about y at 10 rad/s, plus a twist: the couple grows by -Kr omega dt a step
+  const Vec3 omega(0, 10, 3);
+  for (int k = 1; k <= 5; ++k) out = rolling_moment(p, g, fn, omega, dt, m);
+  CHECK(out.moment.y() == Approx(-5 * kr * 10 * dt).epsilon(1e-12));
+  CHECK(std::abs(out.moment.x()) + std::abs(out.moment.z()) == 0);
+  CHECK(out.elastic_energy == Approx(0.5 * m.squaredNorm() / kr).epsilon(1e-12));
+  CHECK(out.plastic_work == 0);
+
+  // past the cap: |M| = mu_r R* Fn, and the step's excess rotation is dissipated at it
+  const int to_cap = static_cast<int>(cap / (kr * 10 * dt)) + 3;
+  double plastic = 0;
+  for (int k = 0; k < to_cap; ++k) plastic += rolling_moment(p, g, fn, omega, dt, m).plastic_work;
+  CHECK(m.norm() == Approx(cap).epsilon(1e-12));
+  CHECK(m.y() < 0);
+  // the last step began at the cap: its whole rotation increment slipped
+  const double before = plastic;
+  plastic += rolling_moment(p, g, fn, omega, dt, m).plastic_work;
+  CHECK(plastic - before == Approx(cap * 10 * dt).epsilon(1e-9));
+
+  // the contact plane turns: the couple is carried into it with its length
+  g.normal = Vec3(std::sin(0.1), 0, std::cos(0.1));
+  out = rolling_moment(p, g, fn, Vec3::Zero(), dt, m);
+  CHECK(out.moment.norm() == Approx(cap).epsilon(1e-12));
+  CHECK(std::abs(out.moment.dot(g.normal)) < 1e-15);
+}
+
+namespace {
+
+// A sphere of radius R on the floor z = 0 under gravity, rolling in +x at v0 without
+// slip (omega = v0 / R about +y).
+struct RollingSphere {
+  World w;
+  double radius = 1e-3, v0 = 0.1, g = 9.81;
+  RollingSphere(double rolling_friction) {
+    Material ball = test::linear_grain(1e4, 0.7e4, 0.5, 0.3);
+    ball.rolling_friction = rolling_friction;
+    Material floor = test::rigid_wall(ContactModel::linear, 0.5);
+    floor.rolling_friction = rolling_friction;
+    const int mb = w.add_material(ball), mf = w.add_material(floor);
+    const int t = w.add_template(test::sphere_template(radius));
+    const double m = test::sphere_mass(radius, ball.density);
+    const double rest = m * g / 1e4;  // the static overlap
+    w.add_body(t, mb, Vec3(0, 0, radius - rest), Quat::Identity(), Vec3(v0, 0, 0), Vec3(0, v0 / radius, 0));
+    Wall floor_wall;
+    floor_wall.axis = 2;
+    floor_wall.material = mf;
+    w.add_wall(floor_wall);
+    w.settings.gravity = Vec3(0, 0, -g);
+    w.settings.dt = w.critical_time_step(0.2);
+    w.finalize();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a sphere rolling on a plane stops at the closed-form rate 5/7 mu_r g, and rolls on without it", "[rolling]") {
+  // Rolling without slip against a couple mu_r R m g: (m + I / R^2) dv/dt = -mu_r m g,
+  // so dv/dt = -(5/7) mu_r g for a solid sphere (I = 2/5 m R^2); the friction the
+  // no-slip needs, (2/7) mu_r m g, is far below mu m g.
+  const double mu_r = 0.1;
+  RollingSphere s(mu_r);
+  const double decel = 5.0 / 7.0 * mu_r * s.g;
+  const double t_stop = s.v0 / decel;  // 0.143 s
+  // v(t) on the rolling stretch, between a tenth and nine tenths of the stopping time
+  double t1 = 0.1 * t_stop, t2 = 0.9 * t_stop, v1 = 0, v2 = 0;
+  s.w.update_energy_state();
+  const double stored0 = s.w.energy.kinetic_translation + s.w.energy.kinetic_rotation + s.w.energy.elastic;
+  const double books0 = s.w.energy.balance_error();  // -stored0: the start's energy was given, not worked in
+  while (s.w.time < t2) {
+    s.w.step();
+    if (v1 == 0 && s.w.time >= t1) v1 = s.w.velocity[0].x(), t1 = s.w.time;
+  }
+  v2 = s.w.velocity[0].x();
+  t2 = s.w.time;
+  const double measured = (v1 - v2) / (t2 - t1);
+  INFO("deceleration " << measured << " m/s^2, closed form " << decel);
+  CHECK(measured == Approx(decel).epsilon(0.005));
+  // it rolls, it does not slide: the contact point stays at rest to 1 % of v
+  const Vec3 slip = s.w.velocity[0] + s.w.ang_velocity[0].cross(Vec3(0, 0, -s.radius));
+  CHECK(std::abs(slip.x()) < 0.01 * v2);
+  // the kinetic energy lost went into rolling slip: the books balance to 1e-3 of it
+  s.w.update_energy_state();
+  const double lost = stored0 - (s.w.energy.kinetic_translation + s.w.energy.kinetic_rotation + s.w.energy.elastic);
+  INFO("energy lost " << lost << " J, rolling and sliding slip " << s.w.energy.friction << " J");
+  CHECK(lost > 0.5 * stored0);
+  CHECK(std::abs(s.w.energy.balance_error() - books0) < 1e-3 * lost);
+  // the particle's contact moment is that of the contact force plus the couple
+  const ParticleStress ps = particle_stresses(s.w);
+  const Vec3 of_force = (s.w.wall_loads[0].point - s.w.position[0]).cross(s.w.wall_loads[0].force);
+  INFO("contact moment " << ps.moment[0].transpose() << ", of the force " << of_force.transpose());
+  CHECK((ps.moment[0] - of_force - s.w.wall_couples[0]).norm() < 1e-12 * s.w.wall_couples[0].norm());
+  CHECK(s.w.wall_couples[0].norm() == Approx(mu_r * s.radius * s.w.wall_loads[0].force.z()).epsilon(1e-9));
+
+  // the control: without rolling friction the same sphere keeps its speed
+  RollingSphere free(0);
+  while (free.w.time < t2) free.w.step();
+  CHECK(!free.w.rolling_resistance());
+  CHECK(std::abs(free.w.velocity[0].x() - free.v0) < 1e-3 * free.v0);
+}
+
+namespace {
+
+// The determinism test's packing (3,000 spheres and clumps, gravity, walls moving in)
+// with rolling resistance: a hash of the state and the energy books.
+struct RollingPack {
+  uint64_t hash = 0;
+  double balance = 0, work = 0, plastic = 0;
+};
+
+RollingPack rolling_pack(int threads, double rolling_friction) {
+  omp_set_num_threads(threads);
+  World w;
+  Material m = test::linear_grain(1e5, 0.7e5, 0.5, 0);
+  m.rolling_friction = rolling_friction;
+  const int mat = w.add_material(m);
+  const int tetra = w.add_template(make_clump_template(
+      "tetra", {{Vec3(0, 0, 0), 0.5e-3}, {Vec3(0.5e-3, 0, 0), 0.45e-3}, {Vec3(0, 0.5e-3, 0), 0.4e-3}, {Vec3(0, 0, 0.5e-3), 0.35e-3}}));
+  const int sphere = w.add_template(test::sphere_template(0.5e-3));
+  LooseSpecimenDef def;
+  def.bodies = 3000;
+  def.templates = {sphere, tetra};
+  def.material = def.wall_material = mat;
+  def.jitter = 0.5;
+  def.seed = 3;
+  add_loose_specimen(w, def);
+  w.settings.damping = GlobalDamping::local;
+  w.settings.damping_coefficient = 0.3;
+  w.settings.gravity = Vec3(0, 0, -9.81);
+  w.settings.dt = w.critical_time_step(0.3);
+  w.finalize();
+  const WallBox box = find_wall_box(w);
+  for (int k = 0; k < 3; ++k) {
+    w.walls[box.lo[k]].velocity = 0.4;
+    w.walls[box.hi[k]].velocity = -0.4;
+  }
+  for (int s = 0; s < 10000; ++s) w.step();
+  w.update_energy_state();
+  RollingPack r;
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* p, size_t n) {
+    const unsigned char* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  for (int i = 0; i < w.body_count(); ++i) mix(w.position[i].data(), 24), mix(w.ang_momentum[i].data(), 24);
+  for (const Vec3& c : w.couples) mix(c.data(), 24);
+  r.hash = h;
+  r.balance = w.energy.balance_error();
+  r.work = w.energy.wall_work + w.energy.gravity_work;
+  r.plastic = w.energy.friction;
+  size_t turning = 0;
+  for (const Vec3& c : w.couples) turning += c.squaredNorm() > 0;
+  CHECK(turning > 500);  // the couples act in a compressed packing
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("clumps with rolling resistance: the energy books balance within 1 %, 1 and 2 threads agree bitwise", "[rolling][determinism][energy]") {
+  const int saved = omp_get_max_threads();
+  const RollingPack one = rolling_pack(1, 0.2);
+  const RollingPack two = rolling_pack(2, 0.2);
+  omp_set_num_threads(saved);
+  CHECK(one.hash == two.hash);
+  INFO("wall and gravity work " << one.work << " J, balance error " << one.balance << " J");
+  CHECK(one.work > 0);
+  CHECK(std::abs(one.balance) < 0.01 * one.work);
+  CHECK(one.plastic > 0);
+}
