@@ -30,6 +30,30 @@ std::vector<double> ranks(const std::vector<double>& v) {
   return u;
 }
 
+// The ranks less their mean at each height along `axis` (bins of 1 d50; band.hpp,
+// step 1), plus the overall mean: what is left is the part of the field that a
+// structure depending on height alone does not explain.
+std::vector<double> without_height_profile(const std::vector<double>& u, const std::vector<Vec3>& x, int axis,
+                                           double d50, bool remove) {
+  if (!remove) return u;
+  double lo = INFINITY;
+  for (const Vec3& p : x) lo = std::min(lo, p[axis]);
+  std::vector<int> bin(u.size());
+  int nb = 0;
+  for (size_t i = 0; i < u.size(); ++i) {
+    bin[i] = static_cast<int>((x[i][axis] - lo) / d50);
+    nb = std::max(nb, bin[i] + 1);
+  }
+  std::vector<double> sum(nb, 0.0);
+  std::vector<long> count(nb, 0);
+  double total = 0;
+  for (size_t i = 0; i < u.size(); ++i) sum[bin[i]] += u[i], ++count[bin[i]], total += u[i];
+  const double mean = total / static_cast<double>(u.size());
+  std::vector<double> r(u.size());
+  for (size_t i = 0; i < u.size(); ++i) r[i] = u[i] - sum[bin[i]] / count[bin[i]] + mean;
+  return r;
+}
+
 // One exhaustive slab search over the given normals (see band.hpp, step 2), for several
 // rank fields at once (the data and its permutations share the projections). Parallel
 // over normals; the best slab of each field is the one of largest eta2, ties going to
@@ -296,7 +320,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     vb.normal_axis = axes[k][2];
     std::vector<double> w(n);
     for (size_t i = 0; i < n; ++i) w[i] = std::abs(f.rotation[i][vb.normal_axis]);
-    const std::vector<double> u = ranks(w);
+    const std::vector<double> u = without_height_profile(ranks(w), f.position, vb.vertical, rep.d50, opt.remove_height_profile);
     std::vector<Vec3> coarse;
     for (int a = 0; a < 180; ++a) coarse.push_back(view_normal(vb.horizontal, vb.vertical, a));
     auto finish = [&](Band& b) {
@@ -343,8 +367,8 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
 
   std::vector<double> w(n);
   for (size_t i = 0; i < n; ++i) w[i] = f.rotation[i].norm();
-  rep.plane = det.find(ranks(w), all, fibonacci_half_sphere(opt.directions_3d), false, 0, 0,
-                       opt.seed + 100);
+  rep.plane = det.find(without_height_profile(ranks(w), f.position, 0, rep.d50, opt.remove_height_profile), all,
+                       fibonacci_half_sphere(opt.directions_3d), false, 0, 0, opt.seed + 100);
   judge(rep.plane, w, all);
   rep.plane.inclination_deg = std::acos(std::min(1.0, std::abs(rep.plane.normal[0]))) * kDeg;
 

@@ -9,7 +9,19 @@
 //
 // Algorithm (per view, and for the 3D plane):
 //  1. Rank transform: u_i = rank of |rotation_i| / (N - 1) in [0, 1]. Ranks make the
-//     detection insensitive to the heavy tail of rotations and to their unit.
+//     detection insensitive to the heavy tail of rotations and to their unit. Then the
+//     height profile is removed: the mean rank in bins of 1 d50 along the view's
+//     vertical axis (X1 in X1-X2 and X1-X3 and for the 3D plane, X2 in X2-X3: the
+//     axis of the platens facing the view's ends) is subtracted (and the overall mean
+//     added back). Rigid platens hold the grains at the specimen's ends (the dead zones
+//     of end restraint) while the middle turns more (barrelling): a structure in height
+//     alone, which is not a band, yet a slab search on the raw ranks explains it with a
+//     flatter slab across the middle. In the specimens of benchmarks/RESULTS.md that
+//     flattened clear bands by 15-25 deg (a band seen at 59 deg was put at 38) and made
+//     horizontal "bands" of the end zones. A band crossing the specimen contributes
+//     nearly the same to every height, so removing the profile leaves it; a band that
+//     does not reach the ends (inclination below atan(height / width)) loses part of
+//     its contrast. `remove_height_profile = false` gives the plain search.
 //  2. Exhaustive slab search: for every normal direction n (views: 0-180 deg in 1 deg;
 //     3D: a Fibonacci set of directions on the half sphere), the projections s = n . x
 //     are binned at 0.5 d50; for every slab of h = 2 to 20 d50 (whole bins) and every
@@ -80,6 +92,7 @@ struct BandOptions {
   double min_rotation_ratio = 2;    // mean rotation inside / outside of a detected band
   int directions_3d = 1500;         // coarse normals on the half sphere
   int half_samples = 40;            // random halves for the angle's spread of a view's band
+  bool remove_height_profile = true; // step 1: the ranks less their mean at each height
 };
 
 struct Band {

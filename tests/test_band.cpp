@@ -176,3 +176,32 @@ TEST_CASE("a faint band's angle varies over half-samples, a sharp band's does no
   CHECK(width[0] <= 4.0);
   CHECK(width[1] >= width[0] + 5.0);
 }
+
+TEST_CASE("dead zones at the platens do not flatten a band: the height profile is removed first", "[band]") {
+  // A 2 : 1 prism (32 x 6 x 16 d50) whose grains within 8 d50 of the platens turn a
+  // quarter as much as those between (end restraint and barrelling: a structure in
+  // height alone), crossed by a faint band at 60 deg from one end to the other (it
+  // meets the ends inside the dead zones, as a real band does). The plain slab search
+  // puts a thick slab flatter, across the middle (29 deg, 17 d50 when written); with the
+  // height profile removed the band is found.
+  const PlantedBand band = x13_band(60, 4);
+  RotationField f = synthetic_field(32, 6, 16, {}, 2024);
+  std::mt19937 rng(99);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (size_t i = 0; i < f.position.size(); ++i) {
+    const Vec3& x = f.position[i];
+    if (std::abs(x.x()) > 8) f.rotation[i] *= 0.25;
+    if (std::abs(band.normal.dot(x)) < 0.5 * band.thickness) f.rotation[i] += 0.25 * band.spin * (1 + 0.5 * noise(rng));
+  }
+  BandOptions plain;
+  plain.remove_height_profile = false;
+  const Band raw = detect_bands(f, plain).views[1].best;
+  const Band found = detect_bands(f).views[1].best;
+  std::printf("dead ends: plain search %.1f deg %.1f d50 (%s), height profile removed %.1f deg %.1f d50 (%s)\n",
+              raw.inclination_deg, raw.thickness_d50, raw.status(), found.inclination_deg, found.thickness_d50,
+              found.status());
+  CHECK(std::abs(raw.inclination_deg - 60) > 5.0);  // the bias this step removes
+  REQUIRE(found.detected);
+  CHECK(std::abs(found.inclination_deg - 60) < 2.0);
+  CHECK(std::abs(found.thickness_d50 - 4) < 0.2 * 4);
+}
