@@ -71,6 +71,13 @@ std::string sigma3_faces(const Json& config) {
   return s ? s->value("sigma3_boundary", std::string("walls")) : "-";
 }
 
+// The grains' rolling friction mu_r (engine/material.hpp; 0: no rolling resistance).
+std::string rolling_friction(const Json& config) {
+  if (!config.contains("material") || !config["material"].is_object()) return "-";
+  const Json& m = config["material"];
+  return m.contains("rolling_friction") ? fmt(m["rolling_friction"], "%.2g") : "0";
+}
+
 std::string shapes(const Json& config) {
   std::vector<std::string> names;
   if (!config.contains("specimen")) return "-";
@@ -144,7 +151,7 @@ struct Row {
 
 const std::vector<std::string>& table_header() {
   static const std::vector<std::string> h = {
-      "run", "b target", "b measured", "sigma3 (kPa)", "sigma3 faces", "shape", "e0", "phi_max (deg)", "psi_max (deg)",
+      "run", "b target", "b measured", "sigma3 (kPa)", "sigma3 faces", "shape", "mu_r", "e0", "phi_max (deg)", "psi_max (deg)",
       "band angle (deg)", "thickness (d50)", "confidence", "pattern", "Zm end", "Mohr-Coulomb", "Roscoe", "Arthur"};
   return h;
 }
@@ -183,7 +190,8 @@ Row table_row(const RunInfo& r) {
   if (!r.shear_rows.empty() && r.columns.count("Zm")) zm = fmt(std::stod(r.shear_rows.back()[r.columns.at("Zm")]), "%.2f");
   const double sigma3 = confining_stress(r.config);
   return {{r.name, target_b(r.config), fmt(get(s, "mean_b"), "%.3f"),
-           std::isnan(sigma3) ? "-" : fmt(sigma3 / 1e3, "%.0f"), sigma3_faces(r.config), shapes(r.config), fmt(get(s, "e0"), "%.3f"),
+           std::isnan(sigma3) ? "-" : fmt(sigma3 / 1e3, "%.0f"), sigma3_faces(r.config), shapes(r.config),
+           rolling_friction(r.config), fmt(get(s, "e0"), "%.3f"),
            fmt(get(s, "phi_max_deg")), fmt(get(s, "psi_max_deg")),
            band_angle(b), fmt(get(shown, "thickness_d50")), fmt(get(shown, "confidence"), "%.3f"),
            b.is_object() ? b.value("pattern", std::string("-")) : "-", zm, fmt(get(th, "mohr_coulomb_deg")),

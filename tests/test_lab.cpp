@@ -438,6 +438,8 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
     const std::string page((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
     CHECK(page.find("| sigma3 faces |") != std::string::npos);
     CHECK(page.find("| walls |") != std::string::npos);  // the quick example's sigma3 walls
+    CHECK(page.find("| mu_r |") != std::string::npos);   // rolling friction, 0 here
+    CHECK(page.find("| tetra4 | 0 |") != std::string::npos);
   }
   CHECK(fs::exists(out / "run" / "band" / "band.json"));
   CHECK(fs::exists(out / "plots" / "sin_phi.png"));
