@@ -1,9 +1,7 @@
 // Rolling resistance (engine/material.hpp): the rolling spring against its definition, a
 // sphere rolling to rest against the closed form, the energy books and determinism.
-#include "harness.hpp"
+#include "squeezed_packing.hpp"
 #include "analysis/stress.hpp"
-#include "analysis/wall_stress.hpp"
-#include "protocols/specimen.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -147,38 +145,13 @@ RollingPack rolling_pack(int threads, double rolling_friction) {
   World w;
   Material m = test::linear_grain(1e5, 0.7e5, 0.5, 0);
   m.rolling_friction = rolling_friction;
-  const int mat = w.add_material(m);
-  const int tetra = w.add_template(make_clump_template(
-      "tetra", {{Vec3(0, 0, 0), 0.5e-3}, {Vec3(0.5e-3, 0, 0), 0.45e-3}, {Vec3(0, 0.5e-3, 0), 0.4e-3}, {Vec3(0, 0, 0.5e-3), 0.35e-3}}));
-  const int sphere = w.add_template(test::sphere_template(0.5e-3));
-  LooseSpecimenDef def;
-  def.bodies = 3000;
-  def.templates = {sphere, tetra};
-  def.material = def.wall_material = mat;
-  def.jitter = 0.5;
-  def.seed = 3;
-  add_loose_specimen(w, def);
-  w.settings.damping = GlobalDamping::local;
-  w.settings.damping_coefficient = 0.3;
-  w.settings.gravity = Vec3(0, 0, -9.81);
-  w.settings.dt = w.critical_time_step(0.3);
-  w.finalize();
-  const WallBox box = find_wall_box(w);
-  for (int k = 0; k < 3; ++k) {
-    w.walls[box.lo[k]].velocity = 0.4;
-    w.walls[box.hi[k]].velocity = -0.4;
-  }
-  for (int s = 0; s < 10000; ++s) w.step();
+  test::squeeze_packing(w, m, 10000);
   w.update_energy_state();
   RollingPack r;
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&](const void* p, size_t n) {
-    const unsigned char* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  for (int i = 0; i < w.body_count(); ++i) mix(w.position[i].data(), 24), mix(w.ang_momentum[i].data(), 24);
-  for (const Vec3& c : w.couples) mix(c.data(), 24);
-  r.hash = h;
+  test::StateHash h;
+  h.mix_bodies(w);
+  for (const Vec3& c : w.couples) h.mix(c.data(), 24);
+  r.hash = h.h;
   r.balance = w.energy.balance_error();
   r.work = w.energy.wall_work + w.energy.gravity_work;
   r.plastic = w.energy.friction;
