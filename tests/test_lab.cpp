@@ -458,3 +458,29 @@ TEST_CASE("every example campaign reads and expands: the examples are valid conf
   }
   CHECK(campaigns >= 7);
 }
+
+TEST_CASE("rolling friction set to 0 for the compaction packs the same specimen; sheared with it, spheres are stronger", "[lab][rolling]") {
+  // Spheres resist rolling only through rolling resistance: with mu_r = 0.3 (and the
+  // compaction at mu_r = 0, restored after it) the same specimen shears to a clearly
+  // higher peak friction (Iwashita & Oda 1998): 22 against 44 deg when written.
+  const std::string shear = R"({"type": "shear", "path": "triaxial_compression", "axial_strain": 0.05})";
+  Json plain = small_run(shear);
+  Json rolling = plain;
+  rolling["material"]["rolling_friction"] = 0.3;
+  rolling["stages"][0]["rolling_friction"] = 0.0;
+  const RunDef a = read_run(plain), b = read_run(rolling);
+  Specimen sa = build_specimen(a), sb = build_specimen(b);
+  // the last record of the compaction stage (stage 0) of each
+  std::vector<MacroState> packed(2);
+  RunCallbacks ca, cb;
+  ca.record = [&](const MacroRow& r) { if (r.stage == 0) packed[0] = r.state; };
+  cb.record = [&](const MacroRow& r) { if (r.stage == 0) packed[1] = r.state; };
+  const RunSummary ra = run_stages(a, sa, ca), rb = run_stages(b, sb, cb);
+  INFO("compacted e " << packed[0].void_ratio << " and " << packed[1].void_ratio << ", phi_max " << ra.phi_max_deg
+                      << " and " << rb.phi_max_deg << " deg");
+  // a pair with cap 0 turns freely: the compaction is the same, step by step
+  CHECK(packed[1].step == packed[0].step);
+  CHECK(packed[1].void_ratio == packed[0].void_ratio);
+  CHECK(packed[1].sigma == packed[0].sigma);
+  CHECK(rb.phi_max_deg > ra.phi_max_deg + 5);
+}
