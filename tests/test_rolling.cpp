@@ -124,6 +124,15 @@ TEST_CASE("a sphere rolling on a plane stops at the closed-form rate 5/7 mu_r g,
   CHECK((ps.moment[0] - of_force - s.w.wall_couples[0]).norm() < 1e-12 * s.w.wall_couples[0].norm());
   CHECK(s.w.wall_couples[0].norm() == Approx(mu_r * s.radius * s.w.wall_loads[0].force.z()).epsilon(1e-9));
 
+  // a stage that sets the rolling friction to 0 (as a compaction may) frees it at once:
+  // no couple is left acting, and the sphere rolls on at its speed
+  for (ContactParams& p : s.w.pair_params) p.rolling_friction = 0;
+  s.w.step();
+  const double v_freed = s.w.velocity[0].x();
+  for (int k = 0; k < 2000; ++k) s.w.step();
+  CHECK(s.w.wall_couples[0].norm() == 0);
+  CHECK(std::abs(s.w.velocity[0].x() - v_freed) < 1e-3 * v_freed);
+
   // the control: without rolling friction the same sphere keeps its speed
   RollingSphere free(0);
   while (free.w.time < t2) free.w.step();
