@@ -197,11 +197,14 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
   } catch (const std::runtime_error& e) {
     throw ConfigError(source, e.what());  // a source that cannot be read is bad input
   }
-  const BandReport rep = detect_bands(s.field);
+  BandOptions bo;
+  bo.remove_height_profile = opt.height_profile_removed;
+  const BandReport rep = detect_bands(s.field, bo);
   const size_t n = s.field.position.size();
 
   Json j;
   j["source"] = s.origin;
+  j["height_profile_removed"] = bo.remove_height_profile;
   j["particles"] = n;
   j["d50_m"] = rep.d50;
   j["axes"] = "X1 = x (sigma1, axial), X2 = y, X3 = z (sigma3); inclination to the view's horizontal axis";

@@ -33,6 +33,7 @@ struct BandToolOptions {
   double phi_deg = NAN;    // peak friction angle for the theory angles (else summary.json)
   double psi_deg = NAN;    // peak dilatancy angle
   bool plots = true;       // run gnuplot
+  bool height_profile_removed = true;  // analysis/band.hpp step 1 (false: the plain slab search)
 };
 
 // Returns band.json's content.

@@ -77,6 +77,9 @@ int main(int argc, char** argv) {
   band->add_option("--psi", band_opt.psi_deg, "Peak dilatancy angle, deg (default: summary.json)");
   bool no_plots = false;
   band->add_flag("--no-plots", no_plots, "Skip the gnuplot pictures");
+  bool plain_search = false;
+  band->add_flag("--keep-height-profile", plain_search,
+                 "Search the rotation ranks as they are, without removing their mean at each height (the detector before session 8)");
 
   std::string report_dir;
   granlab::ReportOptions report_opt;
@@ -113,6 +116,7 @@ int main(int argc, char** argv) {
     }
     if (band->parsed()) {
       band_opt.plots = !no_plots;
+      band_opt.height_profile_removed = !plain_search;
       const granlab::Json j = granlab::run_band_analysis(band_source, band_dir, band_opt);
       const granlab::Json& b = j["band"];
       const granlab::Json& x13 = j["views"]["X1-X3"];

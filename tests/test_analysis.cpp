@@ -163,6 +163,15 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
   CHECK(j["pattern"] == "prism");
   // inside |r| is about 0.2, outside about 0.08 (three components of noise 0.05)
   CHECK(j["inside_outside"]["rotation_rad"]["ratio"].get<double>() > 2);
+  CHECK(j["height_profile_removed"].get<bool>());
+  // the plain search on request, said in band.json; this band crosses the field, so the
+  // two agree
+  REQUIRE(std::system((run + " && " + std::string(GRANLAB_BINARY) + " band " + (dir / "field.csv").string() + " -o " +
+                       (dir / "plain").string() + " --no-plots --keep-height-profile 2>> " + (dir / "log").string())
+                          .c_str()) == 0);
+  const Json plain = read_json_file((dir / "plain" / "band.json").string());
+  CHECK_FALSE(plain["height_profile_removed"].get<bool>());
+  CHECK(std::abs(plain["views"]["X1-X3"]["inclination_deg"].get<double>() - 60) < 2);
 
   std::ofstream(dir / "bad.csv") << "x,y,z,rx,ry,d\n0,0,0,0,0,1\n";
   const std::string bad = std::string(GRANLAB_BINARY) + " band " + (dir / "bad.csv").string() + " -o " +
