@@ -204,6 +204,7 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
 
   Json j;
   j["source"] = s.origin;
+  j["detector"] = kBandDetectorVersion;
   j["height_profile_removed"] = bo.remove_height_profile;
   j["particles"] = n;
   j["d50_m"] = rep.d50;

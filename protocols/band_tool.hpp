@@ -36,6 +36,11 @@ struct BandToolOptions {
   bool height_profile_removed = true;  // analysis/band.hpp step 1 (false: the plain slab search)
 };
 
+// The version of the detection that band.json's "detector" names: 2 since the height
+// profile is removed (analysis/band.hpp, step 1); band.json without it came from 1.
+// `granlab report` redoes a run's band analysis whose band.json names another.
+constexpr int kBandDetectorVersion = 2;
+
 // Returns band.json's content.
 Json run_band_analysis(const std::string& source, const std::string& out_dir, const BandToolOptions& opt);
 

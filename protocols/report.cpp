@@ -221,8 +221,15 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
     if (fs::exists(d / "config.json")) r.config = read_json_file((d / "config.json").string());
     read_macro(r);
     const fs::path band_json = d / "band" / "band.json";
-    const bool fresh = fs::exists(band_json) && fs::last_write_time(band_json) >= fs::last_write_time(d / "results.h5");
+    bool fresh = fs::exists(band_json) && fs::last_write_time(band_json) >= fs::last_write_time(d / "results.h5");
+    if (fresh) {
+      // one written by another version of the detection, or by its plain search, is
+      // not the report's reading either
+      r.band = read_json_file(band_json.string());
+      fresh = r.band.value("detector", 1) == kBandDetectorVersion && r.band.value("height_profile_removed", false);
+    }
     if (opt.redo_bands || !fresh) {
+      r.band = Json();
       BandToolOptions b;
       b.plots = opt.plots;
       b.since = opt.band_since;
@@ -231,8 +238,6 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
       } catch (const std::exception& e) {
         std::fprintf(stderr, "granlab report: no band analysis for %s: %s\n", r.name.c_str(), e.what());
       }
-    } else {
-      r.band = read_json_file(band_json.string());
     }
     runs.push_back(std::move(r));
   }

@@ -1,5 +1,6 @@
 // The laboratory: servo step response, b and sigma3 tracking, campaigns (resume, bad
 // input, failed runs leave completed results alone).
+#include "protocols/band_tool.hpp"
 #include "protocols/campaign.hpp"
 #include "protocols/lab.hpp"
 #include "protocols/servo.hpp"
@@ -443,6 +444,17 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
   }
   CHECK(fs::exists(out / "run" / "band" / "band.json"));
   CHECK(fs::exists(out / "plots" / "sin_phi.png"));
+  // a band.json from an earlier detection (no "detector"), though newer than results.h5,
+  // is redone by the next report
+  Json stale = read_json_file((out / "run" / "band" / "band.json").string());
+  CHECK(stale["detector"].get<int>() == kBandDetectorVersion);
+  stale.erase("detector");
+  stale["views"]["X1-X3"]["inclination_deg"] = 1.0;
+  std::ofstream(out / "run" / "band" / "band.json") << stale.dump();
+  REQUIRE(std::system(report.c_str()) == 0);
+  const Json redone = read_json_file((out / "run" / "band" / "band.json").string());
+  CHECK(redone["detector"].get<int>() == kBandDetectorVersion);
+  CHECK(redone["views"]["X1-X3"]["inclination_deg"].get<double>() > 1.0);
 }
 
 TEST_CASE("every example campaign reads and expands: the examples are valid configs", "[lab][campaign][example]") {
