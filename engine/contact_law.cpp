@@ -70,6 +70,11 @@ double rolling_stiffness(const ContactParams& p, double eff_radius, double overl
 
 RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn,
                              const Vec3& rel_omega, double dt, Vec3& moment) {
+  RollingOutput out{Vec3::Zero(), 0.0, 0.0};
+  if (!(p.rolling_friction > 0)) {  // none, or set to 0 by a stage: turns freely, keeps no couple
+    moment = Vec3::Zero();
+    return out;
+  }
   const Vec3& n = g.normal;
   const double kr = rolling_stiffness(p, g.eff_radius, g.overlap);
   // turn the stored couple into the current contact plane, keeping its length
@@ -80,8 +85,6 @@ RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, d
 
   const Vec3 rolling = rel_omega - rel_omega.dot(n) * n;  // twisting is free
   moment -= kr * dt * rolling;
-  RollingOutput out;
-  out.plastic_work = 0;
   const double cap = p.rolling_friction * g.eff_radius * std::max(fn, 0.0);
   const double len = moment.norm();
   if (len > cap) {

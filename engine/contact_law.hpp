@@ -49,7 +49,8 @@ struct RollingOutput {
 // One step of the rolling spring. `moment` is the stored couple on B (world frame, the
 // contact's rolling history): turned into the current contact plane keeping its length,
 // incremented by -Kr omega_r dt with omega_r the rolling part of rel_omega
-// (omega_B - omega_A), capped at mu_r R* fn. Call only when p.rolling_friction > 0.
+// (omega_B - omega_A), capped at mu_r R* fn. A pair without rolling friction (or one a
+// stage has set to 0) gets no couple, and its stored one is cleared.
 RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn,
                              const Vec3& rel_omega, double dt, Vec3& moment);
 

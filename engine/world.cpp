@@ -462,13 +462,8 @@ void World::compute_contact_forces() {
     c.overlap = g.overlap;
     load.force = out.force;
     double plastic = out.friction_work;
-    if (rolling_) {
-      // a pair whose rolling friction a stage has set to 0 turns freely and keeps no couple
-      if (params.rolling_friction > 0)
-        plastic += rolling_moment(params, g, out.fn, ang_velocity[bb] - ang_velocity[ba], dt, couples[k]).plastic_work;
-      else
-        couples[k] = Vec3::Zero();
-    }
+    if (rolling_)
+      plastic += rolling_moment(params, g, out.fn, ang_velocity[bb] - ang_velocity[ba], dt, couples[k]).plastic_work;
     load.friction_work = static_cast<float>(plastic);
     load.damping_work = static_cast<float>(out.damping_work);
     worst = std::max(worst, g.overlap / std::min(ra, rb));
@@ -533,12 +528,8 @@ void World::compute_contact_forces() {
       c.overlap = g.overlap;
       load.force = out.force;  // on the particle
       double plastic = out.friction_work;
-      if (rolling_) {
-        if (params.rolling_friction > 0)  // walls do not turn
-          plastic += rolling_moment(params, g, out.fn, ang_velocity[b], dt, wall_couples[k]).plastic_work;
-        else
-          wall_couples[k] = Vec3::Zero();
-      }
+      if (rolling_)  // walls do not turn
+        plastic += rolling_moment(params, g, out.fn, ang_velocity[b], dt, wall_couples[k]).plastic_work;
       load.friction_work = static_cast<float>(plastic);
       load.damping_work = static_cast<float>(out.damping_work);
       block_worst = std::max(block_worst, g.overlap / r);

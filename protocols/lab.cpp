@@ -70,13 +70,11 @@ using Clock = std::chrono::steady_clock;
 // after). False if the budget ran out.
 bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
                 std::optional<double> rolling, long max_steps, long& n, const std::function<void(long)>& after_step) {
-  std::vector<double> saved(w.pair_params.size()), saved_rolling(w.pair_params.size());
-  for (size_t p = 0; p < saved.size(); ++p) {
-    saved[p] = w.pair_params[p].friction;
-    saved_rolling[p] = w.pair_params[p].rolling_friction;
-    if (friction) w.pair_params[p].friction = *friction;
+  const std::vector<ContactParams> saved = w.pair_params;
+  for (ContactParams& p : w.pair_params) {
+    if (friction) p.friction = *friction;
     // only where the pair has rolling resistance: a pair without it has no rolling history
-    if (rolling && saved_rolling[p] > 0) w.pair_params[p].rolling_friction = *rolling;
+    if (rolling && p.rolling_friction > 0) p.rolling_friction = *rolling;
   }
   bool reached = false;
   for (;; ++n) {
@@ -90,10 +88,7 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, std::o
     if (after_step) after_step(n);
   }
   for (Wall& x : w.walls) x.velocity = 0;
-  for (size_t p = 0; p < saved.size(); ++p) {
-    w.pair_params[p].friction = saved[p];
-    w.pair_params[p].rolling_friction = saved_rolling[p];
-  }
+  w.pair_params = saved;
   return reached;
 }
 
