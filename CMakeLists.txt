@@ -48,7 +48,7 @@ target_include_directories(granlab_analysis PRIVATE ${VORO_INCLUDE_DIR})
 add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
                                      protocols/specimen.cpp protocols/simulate.cpp
                                      protocols/servo.cpp protocols/membrane.cpp protocols/lab_config.cpp protocols/lab.cpp
-                                     protocols/campaign.cpp protocols/shape_tool.cpp
+                                     protocols/campaign.cpp protocols/shape_tool.cpp protocols/output_folder.cpp protocols/gnuplot.cpp
                                      protocols/band_tool.cpp protocols/report.cpp)
 target_link_libraries(granlab_protocols PUBLIC granlab_analysis nlohmann_json::nlohmann_json)
 target_compile_definitions(granlab_protocols PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")

@@ -752,6 +752,7 @@ void World::check_health() const {
 
 void World::step() {
   if (!finalized_) throw std::logic_error("World::step before finalize");
+  if (step_count == 0) update_energy_state();  // the books open with the energy the bodies were given
   auto t0 = Clock::now();
   if (needs_rebuild()) rebuild_neighbours();
   timers.neighbours += seconds_since(t0);
@@ -791,7 +792,7 @@ void World::update_energy_state() {
     if (!c.touching) return 0.0;
     const ContactParams& p = pair_params[c.params];
     if (p.model == ContactModel::linear)
-      return 0.5 * p.kn * c.overlap * c.overlap + 0.5 * c.spring.squaredNorm() / p.ks;
+      return 0.5 * p.kn * c.overlap * c.overlap + (p.ks > 0 ? 0.5 * c.spring.squaredNorm() / p.ks : 0.0);
     const double a = std::sqrt(eff_radius * c.overlap);
     return 8.0 / 15.0 * p.e_star * a * c.overlap * c.overlap +
            0.5 * c.spring.squaredNorm() / (8 * p.g_star * a);
@@ -816,6 +817,7 @@ void World::update_energy_state() {
   energy.kinetic_translation = kt;
   energy.kinetic_rotation = kr;
   energy.elastic = el;
+  if (step_count == 0) energy.initial_kinetic = kt + kr;
 }
 
 }  // namespace granlab

@@ -84,9 +84,10 @@ struct Energy {
   double wall_work = 0;            // J, work done by the walls on the particles, accumulated
   double gravity_work = 0;         // J, work done by gravity, accumulated
   double external_work = 0;        // J, work done by World::point_loads, accumulated
-  // work in - (stored + dissipated): zero for an exact bookkeeping
+  double initial_kinetic = 0;      // J, the bodies' kinetic energy before the first step (given, not worked in)
+  // initial + work in - (stored + dissipated): zero for an exact bookkeeping, from the start
   double balance_error() const {
-    return wall_work + gravity_work + external_work -
+    return initial_kinetic + wall_work + gravity_work + external_work -
            (kinetic_translation + kinetic_rotation + elastic + friction + contact_damping +
             global_damping);
   }

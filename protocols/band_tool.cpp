@@ -4,10 +4,11 @@
 #include "../analysis/band.hpp"
 #include "../analysis/band_source.hpp"
 #include "../analysis/local_measures.hpp"
+#include "gnuplot.hpp"
+#include "output_folder.hpp"
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -61,12 +62,6 @@ Json contrast(const std::vector<double>& v, const std::vector<char>& inside) {
   if (ni == 0 || no == 0) return nullptr;
   const double mi = si / ni, mo = so / no;
   return {{"inside", mi}, {"outside", mo}, {"ratio", mo != 0 ? Json(mi / mo) : Json(nullptr)}};
-}
-
-// The scripts name their files relative to their folder, so they run (and rerun) there.
-bool run_gnuplot(const fs::path& dir, const std::string& script) {
-  const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + script + "' 2>/dev/null";
-  return std::system(cmd.c_str()) == 0;
 }
 
 // The two edges and the mid-line of a band in a view, as gnuplot line segments clipped
@@ -268,10 +263,8 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
     j["inside_outside"] = nullptr;
   }
 
-  const fs::path out(out_dir);
-  const fs::path partial = out.string() + ".partial";
-  fs::remove_all(partial);
-  fs::create_directories(partial);
+  const fs::path out = output_path(out_dir);
+  const fs::path partial = begin_output(out, "band");
   {
     std::ofstream p(partial / "particles.csv");
     p << "x,y,z,rx,ry,rz,d,inside";
@@ -304,8 +297,7 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
     if (!s.displacement.empty()) plot_displacement(partial, s, centre, rep.d50);
   }
   std::ofstream(partial / "band.json") << j.dump(2) << '\n';
-  fs::remove_all(out);
-  fs::rename(partial, out);
+  commit_output(partial, out);
   return j;
 }
 

@@ -1,9 +1,14 @@
 #include "campaign.hpp"
 
 #include "lab.hpp"
+#include "output_folder.hpp"
 
 #include <omp.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,22 +27,62 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string value_label(const Json& v) {
-  std::string s = v.is_string() ? v.get<std::string>() : v.dump();
+// A swept key or value as it stands in a run's name: letters, digits, '.', '-' and '_'
+// stay, every other byte becomes '_' (so a name is safe in any file system and shell).
+std::string safe_label(std::string s) {
   for (char& c : s)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_')) c = '_';
   return s;
 }
 
-bool run_complete(const fs::path& dir, const Json& config) {
-  if (!fs::exists(dir / "summary.json") || !fs::exists(dir / "config.json")) return false;
-  try {
-    std::ifstream in(dir / "config.json");
-    return Json::parse(in) == config;
-  } catch (...) {
+std::string value_label(const Json& v) { return safe_label(v.is_string() ? v.get<std::string>() : v.dump()); }
+
+// A run is complete when granlab wrote its folder, its files match their manifest and it
+// ran the same config. Otherwise `why` says what is wrong with a folder that is there.
+bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
+  why.clear();
+  if (!fs::exists(dir)) return false;
+  if (!written_by_granlab(dir)) {
+    why = "was not written by granlab";
     return false;
   }
+  why = check_manifest(dir);
+  if (!why.empty()) return false;
+  try {
+    std::ifstream in(dir / "config.json");
+    if (Json::parse(in) == config) return true;
+  } catch (...) {
+  }
+  why = "ran another config";
+  return false;
 }
+
+// Holds an exclusive lock on DIR/.granlab.lock for the runner's life (its forked runs
+// inherit it), so two runners never write one campaign folder.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) {
+    const fs::path file = dir / ".granlab.lock";
+    fd_ = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw std::runtime_error("cannot open " + file.string());
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      char buf[32] = {};
+      const ssize_t n = pread(fd_, buf, sizeof buf - 1, 0);
+      close(fd_);
+      throw std::runtime_error(dir.string() + " is in use by another granlab" +
+                               (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
+                               ": wait for it to finish or stop it");
+    }
+    const std::string pid = std::to_string(getpid());
+    if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) < 0) { /* the pid is only a courtesy */ }
+  }
+  ~FolderLock() { close(fd_); }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace
 
@@ -72,10 +117,13 @@ std::vector<CampaignRun> expand_campaign(const Json& campaign) {
     for (size_t a = 0; a < axes.size(); ++a) {
       const Json& v = axes[a].second[index[a]];
       r.config[Json::json_pointer(axes[a].first)] = v;
-      const std::string key = axes[a].first.substr(axes[a].first.rfind('/') + 1);
+      const std::string key = safe_label(axes[a].first.substr(axes[a].first.rfind('/') + 1));
       name += (name.empty() ? "" : "_") + key + "=" + value_label(v);
     }
     r.name = name.empty() ? "run" : name;
+    // ".partial" and ".failed" must still fit a file system's 255-byte name
+    if (r.name.size() > 200)
+      throw ConfigError("/sweep", "the run name " + r.name.substr(0, 40) + "... is longer than 200 characters: shorten the swept keys or values");
     try {
       r.def = read_run(r.config);
     } catch (const ConfigError& e) {
@@ -98,14 +146,23 @@ std::vector<CampaignRun> expand_campaign(const Json& campaign) {
 
 int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                  const CampaignOptions& opt) {
-  fs::create_directories(dir);
-  std::ofstream(fs::path(dir) / "campaign.json") << campaign.dump(2) << '\n';
+  open_collection_folder(dir, "campaign");
+  const FolderLock lock(dir);
+  {
+    const fs::path tmp = fs::path(dir) / "campaign.json.tmp";
+    std::ofstream(tmp) << campaign.dump(2) << '\n';
+    fs::rename(tmp, fs::path(dir) / "campaign.json");
+  }
   std::vector<const CampaignRun*> todo;
   for (const CampaignRun& r : runs) {
-    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config)) {
+    std::string why;
+    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
       std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
       continue;
     }
+    if (why == "was not written by granlab")
+      throw std::runtime_error((fs::path(dir) / r.name).string() + " " + why + ": left as it is (move it away)");
+    if (!why.empty()) std::fprintf(stderr, "granlab: %s %s: run again\n", r.name.c_str(), why.c_str());
     todo.push_back(&r);
   }
   const int cores = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -165,6 +222,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   size_t next = 0;
   int running = 0;
   std::fflush(nullptr);
+  const pid_t runner = getpid();
   while (next < todo.size() || running > 0) {
     while (running < jobs && next < todo.size()) {
       const CampaignRun* r = todo[next++];
@@ -172,6 +230,9 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error("cannot start a process for " + r->name);
       if (pid == 0) {
+        // a run dies with its runner, however the runner ends
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != runner) _exit(1);
         const int rc = run_one(*r, std::max(1, cores / jobs));
         std::fflush(nullptr);
         _exit(rc);

@@ -4,6 +4,7 @@
 #include "../analysis/micro_measures.hpp"
 #include "../clumps/scale.hpp"
 #include "membrane.hpp"
+#include "output_folder.hpp"
 #include "servo.hpp"
 #include "specimen.hpp"
 
@@ -429,9 +430,8 @@ RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
 
 RunSummary run_to_folder(const RunDef& def, const Json& config, const std::string& dir,
                          const std::function<void(const Progress&)>& progress) {
-  const fs::path final_dir(dir), partial(dir + ".partial");
-  fs::remove_all(partial);
-  fs::create_directories(partial);
+  const fs::path final_dir = output_path(dir);
+  const fs::path partial = begin_output(final_dir, "run");
   std::ofstream(partial / "config.json") << config.dump(2) << '\n';
   std::vector<std::vector<double>> rows;
   std::vector<int> stages;
@@ -464,9 +464,7 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
     h5.close();
   } catch (...) {
     std::fclose(csv);
-    const fs::path failed(dir + ".failed");
-    fs::remove_all(failed);
-    fs::rename(partial, failed);
+    fail_output(partial, final_dir);
     throw;
   }
   std::fclose(csv);
@@ -495,8 +493,8 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
                                {"other", sum.wall_seconds - sum.phases.neighbours - sum.phases.forces - sum.phases.bodies}}},
             {"version", GRANLAB_VERSION}};
   std::ofstream(partial / "summary.json") << s.dump(2) << '\n';
-  fs::remove_all(final_dir);
-  fs::rename(partial, final_dir);
+  write_manifest(partial);
+  commit_output(partial, final_dir);
   return sum;
 }
 

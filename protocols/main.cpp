@@ -10,6 +10,7 @@
 #include "campaign.hpp"
 #include "band_tool.hpp"
 #include "json_reader.hpp"
+#include "output_folder.hpp"
 #include "report.hpp"
 #include "shape_tool.hpp"
 #include "simulate.hpp"
@@ -96,6 +97,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (run->parsed()) {
+      granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
       const auto runs = granlab::expand_campaign(campaign);
       granlab::CampaignOptions opt;
@@ -115,6 +117,7 @@ int main(int argc, char** argv) {
       std::cout << report.dump(2) << '\n';
     }
     if (band->parsed()) {
+      granlab::check_output_folder(band_dir, {band_source});
       band_opt.plots = !no_plots;
       band_opt.height_profile_removed = !plain_search;
       const granlab::Json j = granlab::run_band_analysis(band_source, band_dir, band_opt);
@@ -139,6 +142,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "granlab report: %d run(s) -> %s/report.html\n", n, report_dir.c_str());
     }
     if (sim->parsed()) {
+      granlab::check_output_folder(out_dir, {scene});
       const granlab::SimulateReport r = granlab::simulate_scene(scene, out_dir);
       std::fprintf(stderr, "granlab simulate: %ld bodies, %ld sub-spheres, %ld steps of %.6g s in %.2f s -> %s\n",
                    r.bodies, r.sub_spheres, r.steps, r.dt, r.wall_seconds, out_dir.c_str());

@@ -1,8 +1,10 @@
 // protocols/report.cpp -- see report.hpp.
 #include "report.hpp"
 
+#include "gnuplot.hpp"
+#include "output_folder.hpp"
+
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -40,6 +42,22 @@ void read_macro(RunInfo& r) {
       r.shear_rows.push_back(std::move(cells));
     }
   }
+}
+
+// Text from a config or a folder name as it stands in the page.
+std::string html_escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
 }
 
 std::string fmt(const Json& v, const char* f = "%.1f") {
@@ -135,12 +153,11 @@ void plot_curves(const fs::path& dir, const std::vector<RunInfo>& runs) {
     g << "set terminal pngcairo size 900,600 noenhanced\nset output '" << c.file << ".png'\n"
       << "set key outside right\nset grid\nset xlabel 'axial strain eps1'\nset ylabel '" << c.label << "'\nplot ";
     for (size_t k = 0; k < runs.size(); ++k)
-      g << (k ? ", " : "") << "'" << runs[k].name << ".dat' using 1:" << col << " with lines lw 2 title '"
-        << runs[k].name << "'";
+      g << (k ? ", " : "") << gnuplot_quoted(runs[k].name + ".dat") << " using 1:" << col << " with lines lw 2 title "
+        << gnuplot_quoted(runs[k].name);
     g << '\n';
     g.close();
-    const std::string cmd = "cd '" + plots.string() + "' && gnuplot '" + gp.filename().string() + "' 2>/dev/null";
-    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "granlab report: gnuplot failed on %s\n", gp.c_str());
+    if (!run_gnuplot(plots, gp.filename().string())) std::fprintf(stderr, "granlab report: gnuplot failed on %s\n", gp.c_str());
     ++col;
   }
 }
@@ -202,6 +219,9 @@ Row table_row(const RunInfo& r) {
 
 int write_report(const std::string& dir_name, const ReportOptions& opt) {
   const fs::path dir(dir_name);
+  if (!written_by_granlab(dir))
+    throw ConfigError(dir_name, "was not written by granlab (no " + std::string(kMarkerFile) +
+                                    " marker): the report goes only into a campaign or run folder granlab wrote");
   std::vector<fs::path> run_dirs;
   if (complete_run(dir)) {
     run_dirs.push_back(dir);
@@ -244,7 +264,7 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
   if (opt.plots) plot_curves(dir, runs);
 
   // the page, in Markdown and in HTML
-  const std::string title = dir.filename().string();
+  const std::string title = html_escaped(output_path(dir_name).filename().string());
   std::ofstream md(dir / "report.md");
   std::ofstream html(dir / "report.html");
   md << "# granlab report: " << title << "\n\n"
@@ -269,7 +289,7 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
     const Row row = table_row(r);
     md << '|';
     html << "<tr>";
-    for (const std::string& c : row.cells) md << ' ' << c << " |", html << "<td>" << c << "</td>";
+    for (const std::string& c : row.cells) md << ' ' << c << " |", html << "<td>" << html_escaped(c) << "</td>";
     md << '\n';
     html << "</tr>\n";
   }
@@ -287,7 +307,7 @@ int write_report(const std::string& dir_name, const ReportOptions& opt) {
       const fs::path img = fs::relative(r.dir / "band" / "rotation_X1-X3.png", dir);
       if (!fs::exists(dir / img)) continue;
       md << "![" << r.name << "](" << img.string() << ")\n";
-      html << "<img src=\"" << img.string() << "\" alt=\"" << r.name << "\">\n";
+      html << "<img src=\"" << html_escaped(img.string()) << "\" alt=\"" << html_escaped(r.name) << "\">\n";
     }
   }
   html << "</body></html>\n";

@@ -1,6 +1,7 @@
 #include "simulate.hpp"
 
 #include "../analysis/csv_output.hpp"
+#include "output_folder.hpp"
 #include "scene.hpp"
 
 #include <chrono>
@@ -16,10 +17,8 @@ SimulateReport simulate_scene(const std::string& scene_file, const std::string& 
   SceneRun run;
   std::unique_ptr<World> world = build_scene(json, run);
 
-  const fs::path final_dir(out_dir);
-  const fs::path partial = final_dir.string() + ".partial";
-  fs::remove_all(partial);
-  fs::create_directories(partial);
+  const fs::path final_dir = output_path(out_dir);
+  const fs::path partial = begin_output(final_dir, "scene");
   {
     std::ofstream cfg(partial / "scene.json");
     cfg << json.dump(2) << '\n';
@@ -39,16 +38,13 @@ SimulateReport simulate_scene(const std::string& scene_file, const std::string& 
       }
     } catch (const InstabilityError&) {
       rec.close();
-      const fs::path failed = final_dir.string() + ".failed";
-      fs::remove_all(failed);
-      fs::rename(partial, failed);
+      fail_output(partial, final_dir);
       throw;
     }
   }
   report.steps = run.steps;
   report.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fs::remove_all(final_dir);
-  fs::rename(partial, final_dir);
+  commit_output(partial, final_dir);
   return report;
 }
 

@@ -1,0 +1,66 @@
+// tests/cli.hpp -- running the granlab command from a test, without a shell: an argument
+// vector, a working folder, stderr captured to a file.
+#pragma once
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace granlab::test {
+
+struct CliResult {
+  int status = -1;  // exit status; 128 + signal when killed
+  std::string err;  // what it wrote to stderr
+};
+
+// Starts `granlab ARGS...` in `cwd` with stderr into `err_file`; returns its pid.
+inline pid_t start_granlab(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+                           const std::filesystem::path& err_file) {
+  std::vector<std::string> argv_s = {GRANLAB_BINARY};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  const std::string where = cwd.string(), err = err_file.string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) dup2(fd, STDERR_FILENO);
+    const int null = open("/dev/null", O_WRONLY);
+    if (null >= 0) dup2(null, STDOUT_FILENO);
+    if (chdir(where.c_str()) != 0) _exit(126);
+    std::vector<char*> argv;
+    for (std::string& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+inline std::string read_text(const std::filesystem::path& f) {
+  std::ifstream in(f);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline CliResult wait_granlab(pid_t pid, const std::filesystem::path& err_file) {
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw), read_text(err_file)};
+}
+
+// Runs `granlab ARGS...` in `cwd` to its end.
+inline CliResult granlab_cli(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
+  const std::filesystem::path err = cwd / ".granlab_test_stderr.txt";
+  const pid_t pid = start_granlab(args, cwd, err);
+  CliResult r = wait_granlab(pid, err);
+  std::filesystem::remove(err);
+  return r;
+}
+
+}  // namespace granlab::test
