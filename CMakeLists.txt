@@ -4,6 +4,7 @@ project(granlab VERSION 0.1.0 LANGUAGES C CXX)
 # granlab: a multi-sphere DEM engine and virtual soil laboratory.
 # Layers (each a static library; dependencies point down only):
 #   granlab_clumps  <- granlab_engine <- granlab_analysis <- granlab_protocols <- granlab (CLI)
+#   granlab_calibrate (measured curves, features, fit, trace; no JSON) <- granlab_protocols
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -45,12 +46,17 @@ add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress
 target_link_libraries(granlab_analysis PUBLIC granlab_engine PRIVATE HDF5::HDF5 NLopt::nlopt ${VORO_LIBRARY})
 target_include_directories(granlab_analysis PRIVATE ${VORO_INCLUDE_DIR})
 
+add_library(granlab_calibrate STATIC calibrate/features.cpp calibrate/measured.cpp calibrate/trace.cpp calibrate/fit.cpp)
+target_include_directories(granlab_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(granlab_calibrate PUBLIC Eigen3::Eigen PRIVATE NLopt::nlopt)
+
 add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
                                      protocols/specimen.cpp protocols/simulate.cpp
                                      protocols/servo.cpp protocols/membrane.cpp protocols/lab_config.cpp protocols/lab.cpp
                                      protocols/campaign.cpp protocols/shape_tool.cpp protocols/output_folder.cpp protocols/gnuplot.cpp
+                                     protocols/calibrate_config.cpp protocols/calibrate_tool.cpp protocols/calibrate_report.cpp
                                      protocols/band_tool.cpp protocols/report.cpp)
-target_link_libraries(granlab_protocols PUBLIC granlab_analysis nlohmann_json::nlohmann_json)
+target_link_libraries(granlab_protocols PUBLIC granlab_analysis granlab_calibrate nlohmann_json::nlohmann_json)
 target_compile_definitions(granlab_protocols PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
 
 add_executable(granlab protocols/main.cpp)

@@ -4,9 +4,7 @@
 #include "output_folder.hpp"
 
 #include <omp.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/file.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -56,33 +54,6 @@ bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
   why = "ran another config";
   return false;
 }
-
-// Holds an exclusive lock on DIR/.granlab.lock for the runner's life (its forked runs
-// inherit it), so two runners never write one campaign folder.
-class FolderLock {
- public:
-  explicit FolderLock(const fs::path& dir) {
-    const fs::path file = dir / ".granlab.lock";
-    fd_ = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw std::runtime_error("cannot open " + file.string());
-    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      char buf[32] = {};
-      const ssize_t n = pread(fd_, buf, sizeof buf - 1, 0);
-      close(fd_);
-      throw std::runtime_error(dir.string() + " is in use by another granlab" +
-                               (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
-                               ": wait for it to finish or stop it");
-    }
-    const std::string pid = std::to_string(getpid());
-    if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) < 0) { /* the pid is only a courtesy */ }
-  }
-  ~FolderLock() { close(fd_); }
-  FolderLock(const FolderLock&) = delete;
-  FolderLock& operator=(const FolderLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
 
 }  // namespace
 
@@ -157,7 +128,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   for (const CampaignRun& r : runs) {
     std::string why;
     if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
-      std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
+      if (opt.log_runs) std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
       continue;
     }
     if (why == "was not written by granlab")
@@ -192,7 +163,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
       const RunSummary s = run_to_folder(r.def, r.config, (fs::path(dir) / r.name).string(),
                                          single && !opt.progress ? std::function<void(const Progress&)>() : progress);
       if (opt.progress && single) std::fputc('\n', stderr);
-      std::fprintf(stderr, "granlab: %s done: e0 %.3f, phi_max %.2f deg at eps_a %.3f, psi_max %.2f deg, I %.2g, kappa %.3g, %ld steps in %.1f s\n",
+      if (opt.log_runs) std::fprintf(stderr, "granlab: %s done: e0 %.3f, phi_max %.2f deg at eps_a %.3f, psi_max %.2f deg, I %.2g, kappa %.3g, %ld steps in %.1f s\n",
                    r.name.c_str(), s.e0, s.phi_max_deg, s.eps_a_at_peak, s.psi_max_deg, s.inertial_number, s.kappa, s.steps, s.wall_seconds);
       if (opt.timers) {
         const World::Timers& t = s.phases;

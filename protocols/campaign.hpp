@@ -32,6 +32,7 @@ struct CampaignOptions {
   bool progress = false;   // progress lines on stderr
   bool force = false;      // rerun complete runs too
   bool timers = false;     // print each run's time per phase of the step
+  bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
 };
 
 // Runs the campaign; returns 0 when all runs completed (or were complete), 3 when a run

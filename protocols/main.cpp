@@ -5,10 +5,13 @@
 //   granlab shape --sphericity S --angularity A   search a four-sphere clump for them
 //   granlab band SOURCE -o DIR            the shear band of a run (results.h5) or a CSV
 //   granlab report DIR                    curves, bands and one table for a campaign
+//   granlab calibrate CALIBRATION.json -o DIR   fit, residual, traced effect, error before and after
 // Exit status: 0 done, 2 bad input (the message names the JSON path), 3 the run went
 // unstable (the message says what was seen), 1 anything else.
 #include "campaign.hpp"
 #include "band_tool.hpp"
+#include "calibrate_tool.hpp"
+#include "../calibrate/measured.hpp"
 #include "json_reader.hpp"
 #include "output_folder.hpp"
 #include "report.hpp"
@@ -94,8 +97,26 @@ int main(int argc, char** argv) {
   report->add_option("--since", report_opt.band_since, "Band analysis of the increment from this frame");
   report->add_flag("--no-plots", report_no_plots, "Skip the gnuplot pictures");
 
+  std::string calibration_file, calibration_dir;
+  granlab::CalibrateOptions cal_opt;
+  bool cal_no_plots = false;
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Fit the declared model to measured curves, trace the residual to an effect, refit, report the error before and after");
+  calibrate->add_option("calibration", calibration_file, "Calibration file (JSON; format in protocols/calibrate_config.hpp, examples/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  calibrate->add_option("-o,--output", calibration_dir, "Output folder: calibration.json, report.html, plots/, runs/ (the cache)")->required();
+  calibrate->add_option("-j,--jobs", cal_opt.jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
+  calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all)")->check(CLI::PositiveNumber);
+  calibrate->add_flag("--no-plots", cal_no_plots, "Skip the gnuplot pictures");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (calibrate->parsed()) {
+      granlab::check_output_folder(calibration_dir, {calibration_file});
+      cal_opt.plots = !cal_no_plots;
+      return granlab::run_calibration(calibration_file, calibration_dir, cal_opt);
+    }
     if (run->parsed()) {
       granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
@@ -149,6 +170,9 @@ int main(int argc, char** argv) {
     }
   } catch (const granlab::ConfigError& e) {
     std::cerr << "granlab: bad input: " << (e.path.empty() ? std::string("/") : "") << e.what() << '\n';
+    return 2;
+  } catch (const granlab::DataError& e) {
+    std::cerr << "granlab: bad data: " << e.what() << '\n';
     return 2;
   } catch (const granlab::InstabilityError& e) {
     std::cerr << "granlab: the run went unstable: " << e.what() << '\n';

@@ -1,6 +1,10 @@
 // protocols/output_folder.cpp -- see output_folder.hpp.
 #include "output_folder.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -114,21 +118,61 @@ void open_collection_folder(const fs::path& dir, const std::string& kind, const 
   write_marker(dir, kind);
 }
 
-std::string file_hash(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + file.string());
-  uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
-  char buf[1 << 16];
-  while (in) {
-    in.read(buf, sizeof buf);
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      h ^= static_cast<unsigned char>(buf[i]);
-      h *= 1099511628211ull;  // FNV 64 prime
-    }
+FolderLock::FolderLock(const fs::path& dir) {
+  const fs::path file = dir / ".granlab.lock";
+  fd_ = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot open " + file.string());
+  if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {};
+    const ssize_t n = pread(fd_, buf, sizeof buf - 1, 0);
+    close(fd_);
+    throw std::runtime_error(dir.string() + " is in use by another granlab" +
+                             (n > 0 ? " (pid " + std::string(buf, static_cast<size_t>(n)) + ")" : std::string()) +
+                             ": wait for it to finish or stop it");
   }
+  const std::string pid = std::to_string(getpid());
+  if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
+    // the pid is only a courtesy to the next runner's message
+  }
+}
+
+FolderLock::~FolderLock() { close(fd_); }
+
+namespace {
+
+constexpr uint64_t kFnvBasis = 14695981039346656037ull, kFnvPrime = 1099511628211ull;  // FNV-1a 64
+
+void fnv_add(uint64_t& h, const char* data, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= kFnvPrime;
+  }
+}
+
+std::string hex16(uint64_t h) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   return hex;
+}
+
+}  // namespace
+
+std::string file_hash(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + file.string());
+  uint64_t h = kFnvBasis;
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    fnv_add(h, buf, static_cast<size_t>(in.gcount()));
+  }
+  return hex16(h);
+}
+
+std::string text_hash(const std::string& text) {
+  uint64_t h = kFnvBasis;
+  fnv_add(h, text.data(), text.size());
+  return hex16(h);
 }
 
 namespace {

@@ -56,8 +56,23 @@ void fail_output(const fs::path& partial, const fs::path& dir);
 // when it is empty. ConfigError (naming `option`) otherwise.
 void open_collection_folder(const fs::path& dir, const std::string& kind, const std::string& option = "-o");
 
-// FNV-1a 64 of a file's bytes, as 16 hex digits.
+// Holds an exclusive lock on DIR/.granlab.lock for its life (processes forked meanwhile
+// inherit it), so that two granlab commands never write one folder. A second one gets
+// std::runtime_error naming the holder's pid.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// FNV-1a 64 of a file's bytes, or of a string, as 16 hex digits.
 std::string file_hash(const fs::path& file);
+std::string text_hash(const std::string& text);
 
 // Writes DIR/manifest.json: every regular file below DIR (the manifest and marker aside)
 // with its size in bytes and its hash. Call last, when nothing else is written.

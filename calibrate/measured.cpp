@@ -1,0 +1,163 @@
+// calibrate/measured.cpp -- see measured.hpp.
+#include "measured.hpp"
+
+#include <charconv>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+namespace granlab {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t\r"), b = s.find_last_not_of(" \t\r");
+  return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string c;
+  while (std::getline(ss, c, ',')) cells.push_back(trim(c));
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+// A CSV table: its header and rows, with the line number of each row.
+struct Table {
+  std::string file;
+  std::vector<std::string> header;
+  std::vector<std::pair<long, std::vector<std::string>>> rows;
+  long header_line = 0;
+
+  // the column whose name is `base` followed by a unit suffix; the factor to SI.
+  struct Column {
+    int index = -1;
+    double to_si = 1;
+  };
+  std::optional<Column> find(const std::string& name) const {
+    for (size_t k = 0; k < header.size(); ++k)
+      if (header[k] == name) return Column{static_cast<int>(k), 1};
+    return std::nullopt;
+  }
+  std::optional<Column> stress(const std::string& base, bool required) const {
+    for (size_t k = 0; k < header.size(); ++k) {
+      if (header[k].rfind(base + "_", 0) != 0) continue;
+      const std::string unit = header[k].substr(base.size() + 1);
+      if (unit == "kPa") return Column{static_cast<int>(k), 1e3};
+      if (unit == "MPa") return Column{static_cast<int>(k), 1e6};
+      if (unit == "Pa") return Column{static_cast<int>(k), 1};
+      throw DataError(file, header_line, "column " + header[k] + ": unknown stress unit \"" + unit + "\" (expected " +
+                                             base + "_kPa, " + base + "_MPa or " + base + "_Pa)");
+    }
+    if (required) throw DataError(file, header_line, "no column " + base + "_kPa (or _MPa, _Pa)");
+    return std::nullopt;
+  }
+  Column percent(const std::string& base) const {
+    if (auto c = find(base + "_pct")) return {c->index, 0.01};
+    for (const std::string& h : header)
+      if (h.rfind(base, 0) == 0)
+        throw DataError(file, header_line, "column " + h + ": expected " + base + "_pct (percent)");
+    throw DataError(file, header_line, "no column " + base + "_pct");
+  }
+  Column required(const std::string& name) const {
+    if (auto c = find(name)) return *c;
+    throw DataError(file, header_line, "no column " + name);
+  }
+  double number(const std::pair<long, std::vector<std::string>>& row, const Column& c) const {
+    if (c.index >= static_cast<int>(row.second.size()))
+      throw DataError(file, row.first, "the row has no column " + header[c.index]);
+    const std::string& s = row.second[c.index];
+    double v = 0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v))
+      throw DataError(file, row.first, header[c.index] + ": expected a number, found \"" + s + "\"");
+    return v * c.to_si;
+  }
+};
+
+Table read_table(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw DataError(file, 0, "cannot open the file");
+  Table t;
+  t.file = file;
+  std::string line;
+  long n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string s = trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    if (t.header.empty()) {
+      t.header = split(s);
+      t.header_line = n;
+    } else {
+      t.rows.emplace_back(n, split(s));
+    }
+  }
+  if (t.header.empty()) throw DataError(file, 0, "no header line");
+  if (t.rows.empty()) throw DataError(file, t.header_line, "no data rows");
+  return t;
+}
+
+}  // namespace
+
+std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>& curve_files,
+                                                  const std::string& programme_file, EpsVSign sign) {
+  std::map<std::string, MeasuredTest> tests;
+  std::map<std::string, std::string> file_of;
+  for (const std::string& file : curve_files) {
+    const Table t = read_table(file);
+    const Table::Column id = t.required("test_id"), ea = t.percent("eps_a"), ev = t.percent("eps_v");
+    const Table::Column sr = *t.stress("sigma_r", true), sv = *t.stress("sigma_v", true);
+    const std::optional<Table::Column> s2 = t.stress("sigma_2", false);
+    std::string last;
+    for (const auto& row : t.rows) {
+      if (id.index >= static_cast<int>(row.second.size()) || row.second[id.index].empty())
+        throw DataError(file, row.first, "no test_id");
+      const std::string name = row.second[id.index];
+      if (name != last) {
+        if (file_of.count(name))
+          throw DataError(file, row.first, "test " + name + " appears again (first in " + file_of[name] + "): rows of a test stand together");
+        file_of[name] = file;
+        tests[name].id = name;
+        last = name;
+      }
+      TriaxialCurve& c = tests[name].curve;
+      const double e = t.number(row, ea);
+      if (!c.eps_a.empty() && e < c.eps_a.back())
+        throw DataError(file, row.first, "eps_a_pct runs backwards in test " + name + " (monotonic loading expected)");
+      const double s1 = t.number(row, sv), s3 = t.number(row, sr);
+      if (!(s3 > 0) || !(s1 > 0)) throw DataError(file, row.first, "effective stresses must be positive (compression positive)");
+      c.eps_a.push_back(e);
+      const double v = t.number(row, ev);
+      c.eps_v.push_back(sign == EpsVSign::dilation_positive ? v : -v);
+      c.sigma1.push_back(s1);
+      c.sigma3.push_back(s3);
+      if (s2) c.sigma2.push_back(t.number(row, *s2));
+    }
+  }
+  const Table p = read_table(programme_file);
+  const Table::Column id = p.required("test_id"), e0 = p.required("e0");
+  const Table::Column s0 = *p.stress("sigma_r0", true);
+  const std::optional<Table::Column> dr = p.find("Dr0_pct");
+  std::map<std::string, bool> in_programme;
+  for (const auto& row : p.rows) {
+    if (id.index >= static_cast<int>(row.second.size())) throw DataError(programme_file, row.first, "no test_id");
+    const std::string name = row.second[id.index];
+    in_programme[name] = true;
+    auto it = tests.find(name);
+    if (it == tests.end()) continue;  // a programme may list more tests than the curves hold
+    it->second.sigma3_0 = p.number(row, s0);
+    it->second.e0 = p.number(row, e0);
+    if (dr) it->second.relative_density = p.number(row, *dr) / 100;
+    if (!(it->second.sigma3_0 > 0)) throw DataError(programme_file, row.first, "sigma_r0 must be positive");
+    if (!(it->second.e0 > 0)) throw DataError(programme_file, row.first, "e0 must be positive");
+  }
+  for (const auto& [name, t] : tests)
+    if (!in_programme.count(name))
+      throw DataError(programme_file, 0, "test " + name + " (in " + file_of[name] + ") has no programme row");
+  return tests;
+}
+
+}  // namespace granlab

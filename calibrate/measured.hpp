@@ -1,0 +1,52 @@
+// calibrate/measured.hpp -- measured triaxial curves and their test programme, read from
+// the CSV format of ../shared/data/karlsruhe_fine_sand_TMD_drained_triaxial_curves.csv.
+//
+// Curves file: lines starting with '#' are comments; the first other line names the
+// columns; then one row per record. Required columns (any order; others are ignored):
+//   test_id      the test's name (rows of one test together, eps_a increasing)
+//   eps_a_pct    axial strain, percent, compression positive
+//   eps_v_pct    volumetric strain, percent, with the sign convention DECLARED by the
+//                caller (EpsVSign): the file does not say, and nothing is guessed
+//   sigma_r_*    radial (cell) effective stress; unit kPa, MPa or Pa by the suffix
+//   sigma_v_*    axial effective stress, same units
+// Optional: sigma_2_* (the intermediate stress of a true triaxial test).
+// Programme file: test_id, sigma_r0_* (stress at the start of shearing), e0; optional
+// Dr0_pct (relative density, percent); other columns are ignored.
+//
+// Internally: strains as fractions, eps_v dilation positive (seed 004 eq. 14, as the
+// engine's macro.csv), stresses in Pa. Errors (DataError) name the file and line.
+#pragma once
+
+#include "features.hpp"
+
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+// Bad measured data: "FILE:LINE: what". The CLI exits with 2.
+struct DataError : std::runtime_error {
+  DataError(const std::string& file, long line, const std::string& what)
+      : std::runtime_error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + what) {}
+};
+
+enum class EpsVSign { dilation_positive, contraction_positive };
+
+struct MeasuredTest {
+  std::string id;
+  TriaxialCurve curve;        // fractions, Pa, eps_v dilation positive
+  double sigma3_0 = 0;        // Pa, cell stress at the start of shearing (programme)
+  double e0 = 0;              // void ratio at the start of shearing (programme)
+  double relative_density = NAN;  // Dr0 as a fraction, when the programme gives it
+};
+
+// Reads every test of the curve files, joined with its programme row. A test without a
+// programme row, a missing column, an unknown unit, a non-number, a strain that runs
+// backwards or a test id that appears in two files is a DataError.
+std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>& curve_files,
+                                                  const std::string& programme_file, EpsVSign sign);
+
+}  // namespace granlab

@@ -1,0 +1,98 @@
+// calibrate/trace.cpp -- see trace.hpp.
+#include "trace.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace granlab {
+
+double unexplained_norm2(const Eigen::VectorXd& r, const Eigen::MatrixXd& a, const WeightBounds& bounds,
+                         Eigen::VectorXd* weights) {
+  const Eigen::Index n = a.cols();
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(n);
+  std::vector<bool> held(static_cast<size_t>(n), false);
+  for (size_t pass = 0; pass <= bounds.size(); ++pass) {
+    std::vector<Eigen::Index> free;
+    Eigen::VectorXd rest = r;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (held[static_cast<size_t>(k)]) rest -= a.col(k) * c[k];
+      else free.push_back(k);
+    }
+    if (free.empty()) break;
+    Eigen::MatrixXd af(a.rows(), static_cast<Eigen::Index>(free.size()));
+    for (size_t j = 0; j < free.size(); ++j) af.col(static_cast<Eigen::Index>(j)) = a.col(free[j]);
+    // complete orthogonal decomposition: rank-deficient columns (an effect that does not
+    // move a feature, two steps that move it alike) are handled, not inverted
+    const Eigen::VectorXd cf = af.completeOrthogonalDecomposition().solve(rest);
+    bool clamped = false;
+    for (size_t j = 0; j < free.size(); ++j) {
+      const Eigen::Index k = free[j];
+      c[k] = cf[static_cast<Eigen::Index>(j)];
+      if (static_cast<size_t>(k) < bounds.size()) {
+        const auto [lo, hi] = bounds[static_cast<size_t>(k)];
+        if (c[k] < lo || c[k] > hi) c[k] = std::clamp(c[k], lo, hi), held[static_cast<size_t>(k)] = true, clamped = true;
+      }
+    }
+    if (!clamped) break;
+  }
+  if (weights) *weights = c;
+  return (r - a * c).squaredNorm();
+}
+
+namespace {
+
+// reduction of |r|^2 by the candidate's columns, and their weights
+double reduction(const Eigen::VectorXd& r, const Eigen::MatrixXd& e, Eigen::VectorXd* coef) {
+  return r.squaredNorm() - unexplained_norm2(r, e, {}, coef);
+}
+
+}  // namespace
+
+TraceResult trace_residual(const Eigen::VectorXd& r, const Eigen::MatrixXd& declared, const WeightBounds& bounds,
+                           const std::vector<TraceCandidate>& candidates, uint64_t seed) {
+  TraceResult out;
+  const double n2 = r.squaredNorm();
+  out.chi2_mean = r.size() ? n2 / static_cast<double>(r.size()) : 0;
+  out.max_abs = r.size() ? r.cwiseAbs().maxCoeff() : 0;
+  out.beyond_noise = out.chi2_mean > 2 || out.max_abs > 3;
+  out.declared_explained = n2 > 0 ? 1 - unexplained_norm2(r, declared, bounds) / n2 : 0;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0, 1);
+  for (const TraceCandidate& c : candidates) {
+    TraceScore s;
+    s.name = c.name;
+    s.reduction = reduction(r, c.columns, &s.coefficients);
+    s.explained = n2 > 0 ? s.reduction / n2 : 0;
+    // redraws: the residual and every column carry one noise unit per entry
+    double sum = 0, sum2 = 0;
+    const int draws = 200;
+    for (int k = 0; k < draws; ++k) {
+      Eigen::VectorXd rk = r;
+      Eigen::MatrixXd ek = c.columns;
+      for (Eigen::Index i = 0; i < rk.size(); ++i) rk[i] += noise(rng);
+      for (Eigen::Index i = 0; i < ek.size(); ++i) ek.data()[i] += noise(rng);
+      const double x = reduction(rk, ek, nullptr) / std::max(rk.squaredNorm(), 1e-300);
+      sum += x, sum2 += x * x;
+    }
+    s.uncertainty = std::sqrt(std::max(0.0, sum2 / draws - (sum / draws) * (sum / draws)));
+    s.significant = s.reduction >= 9.0 * static_cast<double>(std::max<Eigen::Index>(1, c.columns.cols())) &&
+                    s.explained >= 2 * s.uncertainty;
+    out.ranking.push_back(s);
+  }
+  std::stable_sort(out.ranking.begin(), out.ranking.end(),
+                   [](const TraceScore& a, const TraceScore& b) { return a.explained > b.explained; });
+  if (!out.beyond_noise) out.verdict = "none";
+  else if (!out.ranking.empty() && out.ranking.front().significant) out.verdict = out.ranking.front().name;
+  else {
+    out.verdict = "unexplained";
+    for (const TraceScore& s : out.ranking)  // the best significant one, if the top is not
+      if (s.significant) {
+        out.verdict = s.name;
+        break;
+      }
+  }
+  return out;
+}
+
+}  // namespace granlab

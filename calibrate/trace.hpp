@@ -1,0 +1,68 @@
+// calibrate/trace.hpp -- tracing a residual to the effect the model lacks.
+//
+// The residual r holds, for every training test and feature, (measured - model) at the
+// fitted point, divided by its noise: the feature's seed-to-seed spread (so r_i ~ N(0, 1)
+// when the model is right). A candidate effect contributes columns to a sensitivity
+// matrix: the change of the same features (same seeds, same normalisation) when the
+// effect is switched on or its parameter stepped. The declared parameters contribute
+// columns too: what a refit of them could still do.
+//
+// For each candidate E (the declared parameters were fitted already: what is left of r
+// is what they could not take):
+//   reduction(E) = |r|^2 - |r - P_E r|^2     (P_E: least-squares projection on E's columns)
+//   explained(E) = reduction(E) / |r|^2      (the fraction of the residual it takes)
+// its uncertainty from 200 redraws with the noise added to r and to the columns. For
+// information, declared_explained says what a refit of the declared columns could still
+// take, their weights held within the parameters' bounds (a refit cannot take a
+// parameter past them; weights beyond a bound are held at it and the rest solved again).
+// Verdict:
+//   "none"         the residual is within the noise: mean r^2 <= 2 and max |r| <= 3;
+//   the effect's name, the candidate of largest explained fraction whose reduction is
+//                  at least 9 per column it adds (a 3-sigma gain each) and at least twice
+//                  its uncertainty;
+//   "unexplained"  otherwise (the entries of r beyond 3 are named by the caller).
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+struct TraceCandidate {
+  std::string name;
+  Eigen::MatrixXd columns;  // rows as the residual; one column per switch or parameter step
+};
+
+struct TraceScore {
+  std::string name;
+  double explained = 0;    // fraction of |r|^2
+  double uncertainty = 0;  // its standard deviation over the noise redraws
+  double reduction = 0;    // of |r|^2, beyond the declared columns
+  Eigen::VectorXd coefficients;  // least-squares weights of the candidate's columns
+  bool significant = false;
+};
+
+struct TraceResult {
+  double chi2_mean = 0;        // mean r^2
+  double max_abs = 0;          // max |r_i|
+  bool beyond_noise = false;
+  double declared_explained = 0;  // fraction of |r|^2 a refit of the declared parameters could take
+  std::vector<TraceScore> ranking;  // largest explained first
+  std::string verdict;              // "none", "unexplained" or a candidate's name
+};
+
+// The bounds of the declared columns' weights: [lo, hi] per column (lo <= 0 <= hi).
+using WeightBounds = std::vector<std::pair<double, double>>;
+
+TraceResult trace_residual(const Eigen::VectorXd& residual, const Eigen::MatrixXd& declared, const WeightBounds& bounds,
+                           const std::vector<TraceCandidate>& candidates, uint64_t seed = 1);
+
+// |r - A c|^2 at the least-squares c, the first `bounded` weights held within `bounds`;
+// the weights in `c` when given.
+double unexplained_norm2(const Eigen::VectorXd& r, const Eigen::MatrixXd& a, const WeightBounds& bounds = {},
+                         Eigen::VectorXd* c = nullptr);
+
+}  // namespace granlab

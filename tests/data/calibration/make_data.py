@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Regenerates the measured curves of the hidden-effect calibration tests
+(tests/test_calibrate.cpp) with granlab itself:
+
+    python3 tests/data/calibration/make_data.py build/granlab
+
+Each data set is the declared model of model.json with one change the calibration is not
+told of, on another packing seed (11; the model fits on seed 5), at several cell
+stresses. Its curves are written in the format of the laboratory files
+(../shared/data/karlsruhe_fine_sand_TMD_drained_triaxial_curves.csv: test_id, eps_a_pct,
+eps_v_pct with contraction positive, sigma_r_kPa, sigma_v_kPa; a record every 0.1 % of
+axial strain) and its programme (test_id, sigma_r0_kPa, e0).
+    control   the declared model itself, friction 0.45
+    rolling   rolling resistance mu_r = 0.3 (friction 0.5)
+"""
+import csv, json, os, subprocess, sys, tempfile
+
+SETS = {
+    "control": (lambda m: m["material"].update(friction=0.45), [100, 200, 300]),
+    "rolling": (lambda m: m["material"].update(rolling_friction=0.3), [100, 200, 300]),
+}
+DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)"}
+
+
+def main(granlab, only=None):
+    here = os.path.dirname(os.path.abspath(__file__))
+    with open(os.path.join(here, "model.json")) as f:
+        model = json.load(f)
+    for name, (edit, stresses) in SETS.items():
+        if only and name not in only:
+            continue
+        curves = [["test_id", "eps_a_pct", "eps_v_pct", "sigma_r_kPa", "sigma_v_kPa"]]
+        programme = [["test_id", "sigma_r0_kPa", "e0"]]
+        with tempfile.TemporaryDirectory() as work:
+            for kpa in stresses:
+                run = json.loads(json.dumps(model))
+                edit(run)
+                run["specimen"]["seed"] = 11
+                run["stages"][0]["stress"] = run["stages"][2]["stress"] = kpa * 1e3
+                cfg = os.path.join(work, "%s_%d.json" % (name, kpa))
+                with open(cfg, "w") as f:
+                    json.dump(run, f, indent=1)
+                out = os.path.join(work, "out_%s_%d" % (name, kpa))
+                subprocess.run([granlab, "run", cfg, "-o", out, "-q"], check=True)
+                test = "%s_%dkPa" % (name, kpa)
+                last = None
+                with open(os.path.join(out, "run", "macro.csv")) as f:
+                    for row in csv.DictReader(f):
+                        if not row["stage"].startswith("shear"):
+                            continue
+                        e = 100 * float(row["eps1"])
+                        if last is None or e >= last + 0.1:
+                            curves.append([test, "%.4f" % e, "%.4f" % (-100 * float(row["eps_v"])),
+                                           "%.3f" % (float(row["sigma3"]) / 1e3), "%.3f" % (float(row["sigma1"]) / 1e3)])
+                            last = e
+                with open(os.path.join(out, "run", "summary.json")) as f:
+                    programme.append([test, str(kpa), "%.4f" % json.load(f)["e0"]])
+        with open(os.path.join(here, name + ".csv"), "w") as f:
+            f.write("# source: granlab, tests/data/calibration/make_data.py: model.json with %s; packing seed 11\n" % DESCRIPTION[name])
+            f.write("# conventions: as the Karlsruhe file: compression positive; eps_v > 0 = contraction; "
+                    "sigma_r radial (sigma3), sigma_v axial (sigma1)\n")
+            csv.writer(f, lineterminator="\n").writerows(curves)
+        with open(os.path.join(here, name + "_programme.csv"), "w") as f:
+            f.write("# programme of %s.csv (granlab-made; e0: the model's void ratio at the start of shearing)\n" % name)
+            csv.writer(f, lineterminator="\n").writerows(programme)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2:])

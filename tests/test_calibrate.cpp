@@ -1,0 +1,236 @@
+// The closed loop (calibrate/, protocols/calibrate_*): measured files read as documented,
+// features against closed-form curves, the trace on planted residuals, the fit on a
+// known minimum, bad input refused with its file and line or JSON path, and the
+// hidden-effect tests: data made by granlab with an effect the declared model lacks.
+#include "calibrate/features.hpp"
+#include "calibrate/fit.hpp"
+#include "calibrate/measured.hpp"
+#include "calibrate/trace.hpp"
+#include "cli.hpp"
+#include "lab_fixtures.hpp"
+#include "protocols/output_folder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+using namespace granlab;
+using namespace granlab::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kData = fs::path(GRANLAB_TEST_DATA) / "calibration";
+
+double deg(double r) { return r * 180 / std::numbers::pi; }
+
+// R(e) = 1 + 4 (e/0.02) exp(1 - e/0.02): a peak R = 5 at e = 0.02; sigma3 = 100 kPa;
+// eps_v = -0.2 e + 0.6 max(0, e - 0.01) (contraction, then dilation at D = 0.4).
+TriaxialCurve planted_curve(double step = 1e-4) {
+  TriaxialCurve c;
+  const int n = static_cast<int>(std::lround(0.05 / step));
+  for (int k = 0; k <= n; ++k) {
+    const double e = 0.05 * k / n, x = e / 0.02;
+    c.eps_a.push_back(e);
+    c.sigma3.push_back(1e5);
+    c.sigma1.push_back(1e5 * (1 + 4 * x * std::exp(1 - x)));
+    c.eps_v.push_back(-0.2 * e + 0.6 * std::max(0.0, e - 0.01));
+  }
+  return c;
+}
+
+fs::path write(const fs::path& dir, const std::string& name, const std::string& text) {
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+
+}  // namespace
+
+TEST_CASE("features of a planted curve equal their closed forms", "[calibrate]") {
+  const CurveFeatures f = curve_features(planted_curve(), 0.05);
+  CHECK(f.phi_peak_deg == Approx(deg(std::asin(4.0 / 6.0))).margin(1e-3));  // 41.81 deg
+  CHECK(f.eps_a_peak == Approx(0.02).margin(1e-4));
+  // E50: q reaches half its peak where x e^(1 - x) = 1/2, x = 0.231961 (x < 1)
+  CHECK(f.e50 == Approx(2.0 / (0.02 * 0.2319614)).epsilon(2e-3));
+  CHECK(f.psi_max_deg == Approx(deg(std::asin(0.4 / 2.4))).margin(1e-6));  // 9.59 deg
+  CHECK(f.eps_v_end == Approx(0.014).margin(1e-12));
+  // the end: the mean sin(phi) over e in [0.045, 0.05], by a fine quadrature of the form
+  double s = 0;
+  const int n = 100000;
+  for (int k = 0; k < n; ++k) {
+    const double x = (0.045 + 0.005 * (k + 0.5) / n) / 0.02, r = 1 + 4 * x * std::exp(1 - x);
+    s += (r - 1) / (r + 1) / n;
+  }
+  CHECK(f.phi_end_deg == Approx(deg(std::asin(s))).margin(0.05));  // 51 samples against the integral
+  // a curve clipped at 3 %: its end and strain range follow
+  const CurveFeatures g = curve_features(planted_curve(), 0.03);
+  CHECK(g.eps_v_end == Approx(-0.2 * 0.03 + 0.6 * 0.02).margin(1e-12));
+  CHECK(g.phi_peak_deg == Approx(f.phi_peak_deg).margin(1e-3));
+}
+
+TEST_CASE("the curve error is zero on the curve itself and the normalised offset on a shifted one", "[calibrate]") {
+  const TriaxialCurve m = planted_curve(1e-3);
+  CHECK(curve_error(m, m, 0.05, StressRatio::sigma1_over_sigma3).stress_ratio == Approx(0).margin(1e-12));
+  TriaxialCurve shifted = planted_curve(1e-3);
+  for (size_t i = 0; i < shifted.size(); ++i) shifted.sigma1[i] += 0.1 * shifted.sigma3[i], shifted.eps_v[i] += 0.001;
+  const CurveError e = curve_error(shifted, m, 0.05, StressRatio::sigma1_over_sigma3);
+  // the measured ratio ranges over [R(0.001), 5] on the compared points (e > 0)
+  const double x = 0.05, r_lo = 1 + 4 * x * std::exp(1 - x);
+  CHECK(e.stress_ratio == Approx(0.1 / (5 - r_lo)).epsilon(1e-9));
+  double vlo = 1e9, vhi = -1e9;
+  for (size_t i = 1; i < m.size(); ++i) vlo = std::min(vlo, m.eps_v[i]), vhi = std::max(vhi, m.eps_v[i]);
+  CHECK(e.eps_v == Approx(0.001 / (vhi - vlo)).epsilon(1e-9));
+  CHECK(e.points == 50);
+}
+
+TEST_CASE("measured files: the declared sign, units to SI, the programme joined", "[calibrate]") {
+  const auto tests = read_measured({(kData / "rolling.csv").string()}, (kData / "rolling_programme.csv").string(),
+                                   EpsVSign::contraction_positive);
+  REQUIRE(tests.size() == 3);
+  const MeasuredTest& t = tests.at("rolling_100kPa");
+  CHECK(t.sigma3_0 == 1e5);
+  CHECK(t.e0 > 0.5);
+  CHECK(t.curve.sigma3.front() == Approx(1e5).epsilon(0.05));  // kPa read as Pa
+  CHECK(t.curve.eps_a.back() == Approx(0.05).margin(0.002));    // percent read as a fraction
+  // the file has contraction positive; inside, dilation is positive: a dense packing ends dilated
+  CHECK(t.curve.eps_v.back() > 0.005);
+  const auto flipped = read_measured({(kData / "rolling.csv").string()}, (kData / "rolling_programme.csv").string(),
+                                     EpsVSign::dilation_positive);
+  CHECK(flipped.at("rolling_100kPa").curve.eps_v.back() == -t.curve.eps_v.back());
+}
+
+TEST_CASE("bad measured files name the file and line", "[calibrate]") {
+  const fs::path d = scratch("calibrate", "bad_files");
+  const std::string prog = write(d, "p.csv", "# programme\ntest_id,sigma_r0_kPa,e0\nA,100,0.7\n").string();
+  auto error_of = [&](const std::string& curves) {
+    try {
+      read_measured({write(d, "c.csv", curves).string()}, prog, EpsVSign::contraction_positive);
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string c = (d / "c.csv").string();
+  CHECK(error_of("# x\ntest_id,eps_a_pct,eps_v_pct,sigma_r_kPa\nA,0,0,100\n") == c + ":2: no column sigma_v_kPa (or _MPa, _Pa)");
+  CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_psi,sigma_v_kPa\nA,0,0,100,100\n").find(c + ":1: column sigma_r_psi: unknown stress unit") == 0);
+  CHECK(error_of("test_id,eps_a,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,0,0,100,100\n") == c + ":1: column eps_a: expected eps_a_pct (percent)");
+  CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,0,0,100,100\nA,x,0,100,120\n") ==
+        c + ":3: eps_a_pct: expected a number, found \"x\"");
+  CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,1,0,100,100\nA,0.5,0,100,120\n").find(c + ":3: eps_a_pct runs backwards") == 0);
+  CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nB,0,0,100,100\n") ==
+        (d / "p.csv").string() + ": test B (in " + c + ") has no programme row");
+  // MPa and a true triaxial sigma_2 are read to Pa
+  const auto ok = read_measured({write(d, "c.csv", "test_id,eps_a_pct,eps_v_pct,sigma_r_MPa,sigma_v_MPa,sigma_2_MPa\nA,0,0,0.1,0.1,0.1\n").string()},
+                                prog, EpsVSign::dilation_positive);
+  CHECK(ok.at("A").curve.sigma2.front() == 1e5);
+}
+
+TEST_CASE("the trace names a planted effect, none for noise, unexplained for what no candidate moves", "[calibrate]") {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n01(0, 1);
+  const int m = 24;
+  Eigen::MatrixXd a(m, 1), b(m, 1), declared(m, 1);
+  Eigen::VectorXd orthogonal(m);
+  for (int i = 0; i < m; ++i) {
+    a(i, 0) = i % 2 ? 3.0 : -1.0;   // effect A's signature
+    b(i, 0) = i < m / 2 ? 2.0 : 0;  // effect B's
+    declared(i, 0) = 1.0;
+    orthogonal[i] = (i % 4 < 2 ? 1.0 : -1.0) * (i < m / 2 ? 1 : -1) * 4;
+  }
+  const WeightBounds bounds = {{-1, 1}};
+  Eigen::VectorXd noise(m);
+  for (int i = 0; i < m; ++i) noise[i] = 0.5 * n01(rng);
+  const std::vector<TraceCandidate> cands = {{"A", a}, {"B", b}};
+  const TraceResult planted = trace_residual(2.5 * a.col(0) + noise, declared, bounds, cands);
+  CHECK(planted.verdict == "A");
+  CHECK(planted.ranking.front().name == "A");
+  CHECK(planted.ranking.front().explained > 0.9);
+  CHECK(planted.ranking.front().coefficients[0] == Approx(2.5).margin(0.1));
+  CHECK(trace_residual(noise, declared, bounds, cands).verdict == "none");
+  const TraceResult other = trace_residual(orthogonal + noise, declared, bounds, cands);
+  CHECK(other.beyond_noise);
+  CHECK(other.verdict == "unexplained");
+  // a declared weight beyond its bound is held there: a shift of 5 along the declared
+  // column, with weights bounded by 1, leaves 4 of it
+  const Eigen::VectorXd shift = 5 * declared.col(0);
+  CHECK(unexplained_norm2(shift, declared, bounds) == Approx(16.0 * m).epsilon(1e-9));
+  CHECK(unexplained_norm2(shift, declared) == Approx(0).margin(1e-9));
+}
+
+TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibrate]") {
+  const std::vector<FitParameter> p = {{"x", 0, 1, 0.5}, {"y", -2, 2, 0}};
+  FitOptions o;
+  o.max_evaluations = 60;
+  o.tolerance = 1e-4;
+  int calls = 0;
+  const FitResult r = fit_parameters(
+      p, [&](const std::vector<double>& x) { return ++calls, std::pow(x[0] - 0.3, 2) + std::pow(x[1] - 0.7, 2); }, o);
+  CHECK(r.x[0] == Approx(0.3).margin(1e-3));
+  CHECK(r.x[1] == Approx(0.7).margin(1e-3));
+  CHECK(r.evaluations == calls);
+  CHECK(calls <= 60);
+  // a failed evaluation (+inf) is stepped away from
+  const FitResult s = fit_parameters(
+      {{"x", 0, 1, 0.9}}, [](const std::vector<double>& x) { return x[0] > 0.8 ? INFINITY : std::pow(x[0] - 0.4, 2); }, o);
+  CHECK(s.x[0] == Approx(0.4).margin(1e-3));
+}
+
+TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third; bad input spares the result",
+          "[calibrate][hidden]") {
+  const fs::path d = scratch("calibrate", "rolling");
+  for (const char* f : {"rolling.json", "rolling.csv", "rolling_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  const CliResult r = granlab_cli({"calibrate", "rolling.json", "-o", "cal"}, d);
+  REQUIRE(r.status == 0);
+  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["stress_ratio_rms"].dump(1));
+  CHECK(c["trace"]["verdict"] == "rolling_resistance");
+  const double mu_r = c["after"]["parameters"]["/material/rolling_friction"];
+  CHECK(std::abs(mu_r / 0.3 - 1) <= 0.25);
+  const Json& e = c["stress_ratio_rms"];
+  CHECK(e["train"]["after"].get<double>() <= e["train"]["before"].get<double>() / 3);
+  CHECK(e["validate"]["after"].get<double>() < e["validate"]["before"].get<double>() / 2);
+  CHECK(fs::exists(d / "cal" / "report.html"));
+  CHECK(fs::exists(d / "cal" / "plots" / "test_rolling_200kPa.png"));
+  const std::string result = read_text(d / "cal" / "calibration.json");
+
+  // bad input: exit 2 naming the JSON path or the file, nothing written over the result
+  Json cfg = read_json_file((d / "rolling.json").string());
+  auto refused = [&](const Json& bad, const std::string& says) {
+    std::ofstream(d / "bad.json") << bad.dump(1);
+    const CliResult b = granlab_cli({"calibrate", "bad.json", "-o", "cal"}, d);
+    CAPTURE(says, b.err);
+    CHECK(b.status == 2);
+    CHECK(b.err.find(says) != std::string::npos);
+    CHECK(read_text(d / "cal" / "calibration.json") == result);
+  };
+  Json bad = cfg;
+  bad["fit"]["parameters"]["/material/friction"]["bounds"] = {1.2, 0.1};
+  refused(bad, "/fit/parameters/~1material~1friction/bounds: the bounds are reversed");
+  bad = cfg;
+  bad["fit"]["parameters"]["/material/frictoin"] = {{"bounds", {0, 1}}};
+  refused(bad, "/material/frictoin names nothing in the model");
+  bad = cfg;
+  bad["measured"]["tests"]["rolling_999kPa"] = "validate";
+  refused(bad, "/measured/tests/rolling_999kPa: no such test in the curve files");
+  bad = cfg;
+  bad["measured"].erase("eps_v");
+  refused(bad, "/measured/eps_v: required key is missing");
+  std::ofstream(d / "noprog.csv") << "test_id,sigma_r0_kPa,e0\nrolling_100kPa,100,0.9\n";
+  bad = cfg;
+  bad["measured"]["programme"] = "noprog.csv";
+  refused(bad, "has no programme row");
+}
+
+TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
+  const fs::path d = scratch("calibrate", "control");
+  for (const char* f : {"control.json", "control.csv", "control_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  const CliResult r = granlab_cli({"calibrate", "control.json", "-o", "cal", "--no-plots"}, d);
+  REQUIRE(r.status == 0);
+  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  INFO(c["trace"].dump(1) << "\n" << c["declared"].dump(1));
+  CHECK(c["trace"]["verdict"] == "none");
+  CHECK(c["after"].is_null());  // nothing added: the errors after are those before
+  CHECK(c["stress_ratio_rms"]["validate"]["after"] == c["stress_ratio_rms"]["validate"]["before"]);
+}
