@@ -119,15 +119,15 @@ CalibrationDef read_calibration(const std::string& file) {
   if (d.sigma3_pointers.empty()) s3.fail("expected at least one pointer");
   if (mo.has("initial_state")) {
     const JsonNode is = mo.at("initial_state");
-    is.allow_only({"pointer", "from", "data_e_min", "data_e_max", "model_e_min", "model_e_max"});
+    is.allow_only({"pointer", "from", "data_e_min", "data_e_max", "model_at_loosest", "model_at_densest"});
     d.initial_state.pointer = is.string("pointer");
     expect_number_at(is.at("pointer"), d.campaign, d.initial_state.pointer);
     d.initial_state.from_relative_density = is.choice("from", "e0", {"e0", "relative_density"}) == "relative_density";
     if (d.initial_state.from_relative_density) {
       d.initial_state.data_e_min = is.number_in("data_e_min", 0, 0, 10, true);
       d.initial_state.data_e_max = is.number_in("data_e_max", 0, d.initial_state.data_e_min, 10, true);
-      d.initial_state.model_e_min = is.number_in("model_e_min", 0, 0, 10, true);
-      d.initial_state.model_e_max = is.number_in("model_e_max", 0, d.initial_state.model_e_min, 10, true);
+      d.initial_state.model_at_loosest = is.number("model_at_loosest");
+      d.initial_state.model_at_densest = is.number("model_at_densest");
     }
   }
   if (mo.has("stiffness")) {

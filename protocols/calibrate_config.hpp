@@ -12,11 +12,12 @@
 //     "campaign": { one run, as `granlab run` reads it (no sweep) } | "campaign_file": "run.json",
 //     "sigma3": ["/stages/0/stress", ...],    // pointers set to the test's sigma_r0 (Pa)
 //     "initial_state": {                      // optional: the test's initial density
-//       "pointer": "/stages/0/void_ratio",    //   set to e0, or to the model void ratio at the
-//       "from": "e0" | "relative_density",    //   test's relative density Dr:
-//       "data_e_min": 0.677, "data_e_max": 1.054,   // (Dr from the programme's Dr0_pct, else
-//       "model_e_min": 0.55, "model_e_max": 0.80},  //  from e0 and the data's e range);
-//                                             //   e_model = model_e_max - Dr (model_e_max - model_e_min)
+//       "pointer": "/stages/0/void_ratio",    //   set to e0, or to a model value linear in the
+//       "from": "e0" | "relative_density",    //   test's relative density Dr (from the programme's
+//       "data_e_min": 0.677, "data_e_max": 1.054,  // Dr0_pct, else from e0 and the data's e range):
+//       "model_at_loosest": 0.5, "model_at_densest": 0.0},  // value = loosest + Dr (densest - loosest):
+//                                             //   a prepare stage's void ratio (the specimen's own
+//                                             //   loosest and densest), or a compaction's friction
 //     "stiffness": {"pointers": ["/material/kn", "/material/ks"], "kappa": 1e4, "d50": m}
 //                                             // optional: scale those stiffnesses so that
 //                                             // kappa = kn / (sigma3 d50) at every test's sigma3
@@ -74,7 +75,8 @@ struct EffectDef {
 struct InitialStateDef {
   std::string pointer;  // empty: the model's own initial state for every test
   bool from_relative_density = false;
-  double data_e_min = 0, data_e_max = 0, model_e_min = 0, model_e_max = 0;
+  double data_e_min = 0, data_e_max = 0;              // the data's e range (Dr from e0 when the programme has no Dr0)
+  double model_at_loosest = 0, model_at_densest = 0;  // the model value at Dr = 0 and at Dr = 1
 };
 
 struct StiffnessDef {

@@ -2,6 +2,7 @@
 #include "calibrate_report.hpp"
 
 #include "gnuplot.hpp"
+#include "report.hpp"
 
 #include <cctype>
 #include <cstdio>
@@ -12,18 +13,6 @@ namespace granlab {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string esc(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
 
 // A file stem for a test: its name with anything but letters, digits, '-' and '_' as '_'.
 std::string stem_of(const std::string& name) {
@@ -83,21 +72,27 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granlab calibration</title>\n<style>body{font-family:"
        "sans-serif;margin:2em} table{border-collapse:collapse;margin:1em 0} td,th{border:1px solid #999;padding:3px 8px;"
        "text-align:right} img{max-width:100%}</style></head><body>\n<h1>granlab calibration</h1>\n";
-  h << "<p>" << esc(r.value("calibration_file", "")) << "</p>\n";
+  h << "<p>" << html_escaped(r.value("calibration_file", "")) << "</p>\n";
   const Json& t = r["trace"];
-  h << "<h2>Verdict: " << esc(t.value("verdict", "?")) << "</h2>\n<p>Residual in noise units: mean r^2 "
+  h << "<h2>Verdict: " << html_escaped(t.value("verdict", "?")) << "</h2>\n<p>Residual in noise units: mean r^2 "
     << num(t["chi2_mean"], "%.2f") << ", max |r| " << num(t["max_abs"], "%.2f") << " ("
     << (t.value("beyond_noise", false) ? "beyond" : "within") << " the seed-to-seed noise); a refit of the declared "
     << "parameters could take " << num(t["declared_explained"], "%.2f") << " of it.</p>\n";
   h << "<table><tr><th>effect</th><th>explained</th><th>uncertainty</th><th>chi2 reduction</th><th>significant</th></tr>\n";
   for (const Json& s : t["ranking"])
-    h << "<tr><td>" << esc(s.value("effect", "")) << "</td><td>" << num(s["explained"], "%.3f") << "</td><td>"
+    h << "<tr><td>" << html_escaped(s.value("effect", "")) << "</td><td>" << num(s["explained"], "%.3f") << "</td><td>"
       << num(s["uncertainty"], "%.3f") << "</td><td>" << num(s["chi2_reduction"], "%.1f") << "</td><td>"
       << (s.value("significant", false) ? "yes" : "no") << "</td></tr>\n";
   h << "</table>\n";
+  if (t.contains("alike_to_the_top") && !t["alike_to_the_top"].empty()) {
+    h << "<p>Not told apart from the top candidate by these data (explained within twice the uncertainty of the "
+         "difference): ";
+    for (const Json& x : t["alike_to_the_top"]) h << html_escaped(x.get<std::string>()) << "; ";
+    h << "</p>\n";
+  }
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
-    for (const Json& x : t["remaining"]) h << esc(x.get<std::string>()) << "; ";
+    for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";
     h << "</p>\n";
   }
   h << "<h2>Stress-ratio RMS error (normalised by the measured range)</h2>\n<table><tr><th></th><th>before</th><th>after</th></tr>\n";
@@ -106,19 +101,19 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
       << num(r["stress_ratio_rms"][set]["after"]) << "</td></tr>\n";
   h << "</table>\n<h2>Fitted parameters</h2>\n<table><tr><th>declared</th><th>value</th><th>uncertainty</th></tr>\n";
   for (const auto& [k, v] : r["declared"]["parameters"].items())
-    h << "<tr><td>" << esc(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td></tr>\n";
+    h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td></tr>\n";
   h << "</table>\n";
   if (r["after"].is_object()) {
-    h << "<table><tr><th>with " << esc(r["after"].value("effect", "")) << "</th><th>value</th></tr>\n";
+    h << "<table><tr><th>with " << html_escaped(r["after"].value("effect", "")) << "</th><th>value</th></tr>\n";
     for (const auto& [k, v] : r["after"]["parameters"].items())
-      h << "<tr><td>" << esc(k) << "</td><td>" << num(v) << "</td></tr>\n";
+      h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td></tr>\n";
     h << "</table>\n";
   }
   h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";
-  for (const std::string& f : feature_names()) h << "<th>" << esc(f) << "</th>";
+  for (const std::string& f : feature_names()) h << "<th>" << html_escaped(f) << "</th>";
   h << "</tr>\n";
   for (const auto& [test, fs_] : r["features"].items()) {
-    h << "<tr><td>" << esc(test) << "</td>";
+    h << "<tr><td>" << html_escaped(test) << "</td>";
     for (const std::string& f : feature_names())
       h << "<td>" << num(fs_[f]["residual"]) << " (" << num(fs_[f]["in_noise_units"], "%.1f") << ")</td>";
     h << "</tr>\n";
@@ -127,8 +122,8 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   for (const auto& [name, s] : curves) {
     if (plots) plot_test(pd, name, s, ratio, max_strain);
     const std::string stem = stem_of(name);
-    h << "<h3>" << esc(name) << (s.train ? " (train)" : " (validate)") << "</h3>\n<img src=\"plots/" << stem
-      << ".png\" alt=\"" << esc(name) << "\">\n";
+    h << "<h3>" << html_escaped(name) << (s.train ? " (train)" : " (validate)") << "</h3>\n<img src=\"plots/" << stem
+      << ".png\" alt=\"" << html_escaped(name) << "\">\n";
   }
   h << "</body></html>\n";
   h.close();

@@ -73,7 +73,7 @@ class Laboratory {
     for (const auto& [p, v] : s) c[Json::json_pointer(p)] = v;
     for (const std::string& p : def_.sigma3_pointers) c[Json::json_pointer(p)] = t.sigma3_0;
     const InitialStateDef& is = def_.initial_state;
-    if (!is.pointer.empty()) c[Json::json_pointer(is.pointer)] = model_void_ratio(t);
+    if (!is.pointer.empty()) c[Json::json_pointer(is.pointer)] = initial_state_value(t);
     if (!def_.stiffness.pointers.empty()) {
       const Json::json_pointer first(def_.stiffness.pointers.front());
       if (c.contains(first) && c.at(first).is_number() && c.at(first).get<double>() > 0) {
@@ -89,12 +89,13 @@ class Laboratory {
     return c;
   }
 
-  double model_void_ratio(const MeasuredTest& t) const {
+  // the model value of the test's initial state (initial_state.pointer)
+  double initial_state_value(const MeasuredTest& t) const {
     const InitialStateDef& is = def_.initial_state;
     if (!is.from_relative_density) return t.e0;
     const double dr = std::isfinite(t.relative_density) ? t.relative_density
                                                         : (is.data_e_max - t.e0) / (is.data_e_max - is.data_e_min);
-    return is.model_e_max - dr * (is.model_e_max - is.model_e_min);
+    return is.model_at_loosest + dr * (is.model_at_densest - is.model_at_loosest);
   }
 
   // Runs every config (the finished ones are found in the cache); a failed run gives
@@ -435,6 +436,13 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   for (const TraceScore& s : tr.ranking)
     ranking.push_back({{"effect", s.name}, {"explained", s.explained}, {"uncertainty", s.uncertainty},
                        {"chi2_reduction", s.reduction}, {"significant", s.significant}});
+  // candidates the data cannot tell from the top one: explained within twice the
+  // combined uncertainty of the difference
+  Json alike = Json::array();
+  for (size_t k = 1; k < tr.ranking.size(); ++k) {
+    const TraceScore &a = tr.ranking.front(), &b = tr.ranking[k];
+    if (a.explained - b.explained <= 2 * std::hypot(a.uncertainty, b.uncertainty)) alike.push_back(b.name);
+  }
   Json remaining = Json::array();
   for (Eigen::Index i = 0; i < r.size(); ++i)
     if (std::abs(r[i]) > 3) remaining.push_back(def.train[static_cast<size_t>(i) / nf] + ": " + feature_names()[i % nf]);
@@ -498,7 +506,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["trends"] = trends;
   out["trace"] = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
                   {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", tr.verdict},
-                  {"remaining", remaining}, {"probes", probes}};
+                  {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   out["after"] = after_json;
 
   // the mapping of every test onto the model, from the runs themselves
@@ -507,7 +515,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
     for (const auto& [t, runs] : e.runs) {
       const auto& r0 = runs.front();
       mapping[t] = {{"role", role}, {"sigma3_Pa", data.at(t).sigma3_0}, {"e0_measured", data.at(t).e0},
-                    {"e0_target", def.initial_state.pointer.empty() ? Json(nullptr) : Json(lab.model_void_ratio(data.at(t)))},
+                    {"initial_state_value", def.initial_state.pointer.empty() ? Json(nullptr) : Json(lab.initial_state_value(data.at(t)))},
                     {"e0_model", r0 ? r0->summary.value("e0", NAN) : NAN},
                     {"kappa", r0 ? r0->summary.value("kappa", NAN) : NAN},
                     {"inertial_number", r0 ? r0->summary.value("inertial_number", NAN) : NAN},

@@ -44,22 +44,6 @@ void read_macro(RunInfo& r) {
   }
 }
 
-// Text from a config or a folder name as it stands in the page.
-std::string html_escaped(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string fmt(const Json& v, const char* f = "%.1f") {
   if (!v.is_number()) return "-";
   char buf[64];
@@ -216,6 +200,21 @@ Row table_row(const RunInfo& r) {
 }
 
 }  // namespace
+
+std::string html_escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
 
 int write_report(const std::string& dir_name, const ReportOptions& opt) {
   const fs::path dir(dir_name);

@@ -27,6 +27,9 @@ struct ReportOptions {
   int band_since = -1; // passed to the band analysis of every run
 };
 
+// Text from a config, a folder name or data as it stands in an HTML page (<, >, &, quotes escaped).
+std::string html_escaped(const std::string& s);
+
 // Returns the number of runs in the report; throws ConfigError when DIR holds none.
 int write_report(const std::string& dir, const ReportOptions& opt);
 

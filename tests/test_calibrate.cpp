@@ -186,6 +186,7 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   const Json c = read_json_file((d / "cal" / "calibration.json").string());
   INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["stress_ratio_rms"].dump(1));
   CHECK(c["trace"]["verdict"] == "rolling_resistance");
+  CHECK(c["trace"]["alike_to_the_top"].is_array());
   const double mu_r = c["after"]["parameters"]["/material/rolling_friction"];
   CHECK(std::abs(mu_r / 0.3 - 1) <= 0.25);
   const Json& e = c["stress_ratio_rms"];
