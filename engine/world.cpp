@@ -750,6 +750,26 @@ void World::check_health() const {
   throw InstabilityError(msg.str());
 }
 
+void World::check_energy_books(double factor) const {
+  const Energy& e = energy;
+  const double stored = e.kinetic_translation + e.kinetic_rotation + e.elastic;
+  const double given = e.initial_kinetic + std::max(0.0, e.wall_work) + std::max(0.0, e.gravity_work) +
+                       std::max(0.0, e.external_work);
+  if (std::isfinite(stored) && stored <= factor * given + 1e-12) return;
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << "the stored energy grew to " << stored << " J at step " << step_count << " with " << given
+      << " J given and worked in: ";
+  const double critical = mass.empty() ? 0 : critical_time_step(1.0);
+  if (critical > 0 && settings.dt > critical)
+    msg << "the time step " << settings.dt << " s is " << settings.dt / critical
+        << " times the critical step sqrt(m_min / K_max) = " << critical << " s";
+  else
+    msg << "the time step " << settings.dt << " s is below the critical " << critical
+        << " s; look for overlaps at the start or a stiffness met too suddenly";
+  throw InstabilityError(msg.str());
+}
+
 void World::step() {
   if (!finalized_) throw std::logic_error("World::step before finalize");
   if (step_count == 0) update_energy_state();  // the books open with the energy the bodies were given

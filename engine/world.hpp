@@ -211,6 +211,11 @@ class World {
   size_t memory_bytes() const;
   // Kinetic and elastic energy now (the accumulated terms are kept in `energy`).
   void update_energy_state();
+  // After update_energy_state: throws InstabilityError when the stored energy (kinetic and
+  // elastic) exceeds what the world was given and worked on by more than `factor` (and
+  // 1e-12 J): energy from nowhere, the mark of a time step above the stable one or of a
+  // stiffness met too suddenly. The message names the time step against the critical one.
+  void check_energy_books(double factor = 2.0) const;
 
   // Per-phase wall-clock seconds, accumulated (see print_timers in protocols).
   struct Timers {

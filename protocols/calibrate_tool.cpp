@@ -315,14 +315,17 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   const Evaluation noisy = loop.evaluate(fitted, def.train, seeds);
   const size_t nt = def.train.size();
   const int nf = kFeatureCount;
+  // a test's features are read up to the same strain on both sides: the compared range,
+  // or the measured curve's last strain when it ends before
+  auto compared_strain = [&](const std::string& t) { return std::min(def.max_axial_strain, data.at(t).curve.eps_a.back()); };
   std::vector<std::vector<double>> meas(nt), model(nt);
   std::vector<double> var(nf, 0.0), typical(nf, 0.0);
   std::vector<int> var_n(nf, 0);
   for (size_t i = 0; i < nt; ++i) {
     const std::string& t = def.train[i];
-    meas[i] = feature_vector(curve_features(data.at(t).curve, def.max_axial_strain));
+    meas[i] = feature_vector(curve_features(data.at(t).curve, compared_strain(t)));
     std::vector<std::vector<double>> per_seed;
-    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, def.max_axial_strain));
+    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, compared_strain(t)));
     model[i].assign(nf, 0.0);
     for (int f = 0; f < nf; ++f) {
       double s = 0, s2 = 0;
@@ -369,7 +372,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   // 3. trace: sensitivities on the fit seeds (their mean features), in the residual's units
   auto features_at = [&](const Evaluation& a) {
     std::vector<std::vector<double>> v;
-    for (const std::string& t : def.train) v.push_back(mean_features(a.runs.at(t), def.fit_seeds.size(), def.max_axial_strain));
+    for (const std::string& t : def.train) v.push_back(mean_features(a.runs.at(t), def.fit_seeds.size(), compared_strain(t)));
     return v;
   };
   const std::vector<std::vector<double>> base_f = features_at(noisy);

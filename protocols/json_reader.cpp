@@ -155,9 +155,60 @@ Eigen::Vector4d JsonNode::vec4(const char* key, const Eigen::Vector4d& fallback)
 Json read_json_file(const std::string& file) {
   std::ifstream in(file);
   if (!in) throw ConfigError(file, "cannot open the file");
+  // While parsing: the path of what is being read, to name a repeated key (JSON leaves
+  // its meaning open; nlohmann keeps the last, which would hide a typo'd override) and
+  // to stop a nesting deeper than any config needs before it is built.
+  struct Level {
+    bool array;
+    long index = -1;
+    std::string key;
+    std::vector<std::string> keys;
+  };
+  std::vector<Level> levels;
+  auto path = [&] {
+    std::string p;
+    for (const Level& l : levels) p += "/" + (l.array ? std::to_string(l.index) : escape_pointer_token(l.key));
+    return p;
+  };
+  auto element = [&] {
+    if (!levels.empty() && levels.back().array) ++levels.back().index;
+  };
+  constexpr int kMaxDepth = 64;
+  const Json::parser_callback_t check = [&](int depth, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start:
+        element();
+        if (depth >= kMaxDepth)
+          throw ConfigError(file + " at " + path(), "nested deeper than " + std::to_string(kMaxDepth) + " levels: not a granlab config");
+        levels.push_back({event == Json::parse_event_t::array_start});
+        break;
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        levels.pop_back();
+        break;
+      case Json::parse_event_t::key: {
+        Level& l = levels.back();
+        const std::string k = parsed.get<std::string>();
+        for (const std::string& seen : l.keys)
+          if (seen == k) {
+            l.key = k;
+            throw ConfigError(file + " at " + path(), "this key appears twice in its object");
+          }
+        l.keys.push_back(k);
+        l.key = k;
+        break;
+      }
+      case Json::parse_event_t::value:
+        element();
+        break;
+    }
+    return true;
+  };
   try {
-    return Json::parse(in);
-  } catch (const Json::parse_error& e) {
+    return Json::parse(in, check);
+  } catch (const Json::exception& e) {
+    // syntax errors, and numbers beyond a double (1e309)
     throw ConfigError(file, std::string("not valid JSON: ") + e.what());
   }
 }

@@ -2,6 +2,8 @@
 
 #include "scene.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -20,6 +22,22 @@ SpecimenDef read_specimen(const JsonNode& n) {
   if (t.json().empty()) t.fail("expected at least one template");
   for (auto it = t.json().begin(); it != t.json().end(); ++it)
     s.templates.emplace_back(it.key(), read_template(JsonNode(it.value(), t.child_path(it.key())), it.key()));
+  {
+    // the world's arrays take under 1 KiB per sub-sphere with its contacts on a dense
+    // packing (benchmarks/RESULTS.md); 1.5 KiB for clumps' extra contacts, against this
+    // machine's memory, before anything is allocated
+    size_t spheres = 1;
+    for (const auto& [name, tp] : s.templates) spheres = std::max(spheres, tp.spheres.size());
+    const double need = 1536.0 * static_cast<double>(spheres) * s.particles;
+    const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+    if (have > 0 && need > 0.8 * have) {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "about " << need / (1 << 30) << " GiB for " << s.particles << " particles of up to " << spheres
+          << " sub-spheres: more than this machine's " << have / (1 << 30) << " GiB allows";
+      throw ConfigError(n.child_path("particles"), msg.str());
+    }
+  }
   if (n.has("mix")) {
     const JsonNode mix = n.at("mix");
     const size_t m = mix.expect_array();

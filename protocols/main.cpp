@@ -6,8 +6,8 @@
 //   granlab band SOURCE -o DIR            the shear band of a run (results.h5) or a CSV
 //   granlab report DIR                    curves, bands and one table for a campaign
 //   granlab calibrate CALIBRATION.json -o DIR   fit, residual, traced effect, error before and after
-// Exit status: 0 done, 2 bad input (the message names the JSON path), 3 the run went
-// unstable (the message says what was seen), 1 anything else.
+// Exit status: 0 done, 2 bad input (the message names the JSON path, the file and line,
+// or the option), 3 the run went unstable (the message says what was seen), 1 anything else.
 #include "campaign.hpp"
 #include "band_tool.hpp"
 #include "calibrate_tool.hpp"
@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   run->add_option("-o,--output", campaign_dir, "Output folder: one sub-folder per run")->required();
-  run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)");
+  run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
   run->add_option("-t,--threads", threads, "Cores to use in all, shared by the runs in progress (default: all)")
       ->check(CLI::PositiveNumber);
   run->add_flag("--force", force, "Rerun runs that are already complete");
@@ -110,7 +110,13 @@ int main(int argc, char** argv) {
   calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all)")->check(CLI::PositiveNumber);
   calibrate->add_flag("--no-plots", cal_no_plots, "Skip the gnuplot pictures");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a missing file or a bad option is bad input: 2
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   try {
     if (calibrate->parsed()) {
       granlab::check_output_folder(calibration_dir, {calibration_file});

@@ -1,6 +1,7 @@
 #include "scene.hpp"
 
 #include <map>
+#include <sstream>
 
 namespace granlab {
 
@@ -54,10 +55,27 @@ ClumpTemplate read_template(const JsonNode& node, const std::string& name) {
     if (s.expect_array() != 4) s.fail("expected [x, y, z, r] in metres");
     const double r = s.at(size_t{3}).as_number();
     if (!(r > 0)) throw ConfigError(s.child_path(3), "the radius must be positive");
-    spheres.push_back({Vec3(s.at(size_t{0}).as_number(), s.at(size_t{1}).as_number(),
-                            s.at(size_t{2}).as_number()),
-                       r});
+    const Vec3 c(s.at(size_t{0}).as_number(), s.at(size_t{1}).as_number(), s.at(size_t{2}).as_number());
+    // a grain of a laboratory specimen, or a boulder: beyond this no contact law or
+    // neighbour grid of the engine is meant to work (and 1e300 overflows the volume)
+    if (r > 1e3 || c.cwiseAbs().maxCoeff() > 1e3) s.fail("expected a sphere within 1 km of the template's origin, radius at most 1 km");
+    spheres.push_back({c, r});
   }
+  // one rigid body: every sphere touches or overlaps another of its group (a clump whose
+  // spheres stand apart would be two grains held by an invisible rod)
+  std::vector<int> group(n, -1);
+  std::vector<size_t> todo = {0};
+  group[0] = 0;
+  while (!todo.empty()) {
+    const size_t i = todo.back();
+    todo.pop_back();
+    for (size_t j = 0; j < n; ++j)
+      if (group[j] < 0 && (spheres[i].center - spheres[j].center).norm() <= spheres[i].radius + spheres[j].radius)
+        group[j] = 0, todo.push_back(j);
+  }
+  for (size_t j = 0; j < n; ++j)
+    if (group[j] < 0)
+      list.at(j).fail("this sphere touches no other sphere of the clump: a clump is one connected body");
   return make_clump_template(name, spheres);
 }
 
@@ -91,6 +109,48 @@ int lookup(const std::map<std::string, int>& names, const JsonNode& node, const 
   return it->second;
 }
 
+// The start a scene asks for must be one the engine can integrate: no body that moves
+// more than a tenth of its smallest radius in one step (its contacts would be missed or
+// met deep; unless `fast_ok`: a stability study asked for it), and no overlap beyond 5 %
+// of the smaller radius (its spring would fire the bodies apart with energy nobody gave
+// them).
+void check_start(const World& w, const JsonNode& root, bool fast_ok) {
+  const JsonNode bodies = root.at("bodies");
+  std::vector<double> rmin(static_cast<size_t>(w.body_count()), 1e300), reach(rmin.size(), 0);
+  for (int s = 0; s < w.sub_count(); ++s) {
+    const uint32_t b = w.sub_body[s];
+    rmin[b] = std::min(rmin[b], w.sub_radius[s]);
+    reach[b] = std::max(reach[b], (w.sub_position[s] - w.position[b]).norm() + w.sub_radius[s]);
+  }
+  const double dt = w.settings.dt;
+  for (int b = 0; b < w.body_count(); ++b) {
+    const double travel = (w.velocity[b].norm() + w.ang_velocity[b].norm() * reach[b]) * dt;
+    if (travel > 0.1 * rmin[b] && !fast_ok) {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "the body moves " << travel / rmin[b] << " of its smallest radius in one time step (at most 0.1)";
+      throw ConfigError(bodies.child_path(static_cast<size_t>(b)), msg.str());
+    }
+  }
+  auto overlap_error = [&](uint32_t sub, const std::string& other, double ratio) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "overlaps " << other << " by " << ratio << " of the smaller radius at the start (at most 0.05)";
+    throw ConfigError(bodies.child_path(static_cast<size_t>(w.sub_body[sub])), msg.str());
+  };
+  for (const Contact& c : w.contacts) {
+    const double ra = w.sub_radius[c.sub_a], rb = w.sub_radius[c.sub_b];
+    const double ov = ra + rb - (w.sub_position[c.sub_a] - w.sub_position[c.sub_b]).norm();
+    if (ov > 0.05 * std::min(ra, rb)) overlap_error(c.sub_a, "body " + std::to_string(w.sub_body[c.sub_b]), ov / std::min(ra, rb));
+  }
+  for (const Contact& c : w.wall_contacts) {
+    const Wall& wall = w.walls[c.sub_b];
+    const double x = w.sub_position[c.sub_a][wall.axis], r = w.sub_radius[c.sub_a];
+    const double ov = wall.side == 0 ? wall.position - (x - r) : (x + r) - wall.position;
+    if (ov > 0.05 * r) overlap_error(c.sub_a, "wall " + std::to_string(c.sub_b), ov / r);
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
@@ -121,8 +181,11 @@ std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
     b.allow_only({"template", "material", "position", "orientation", "velocity", "angular_velocity"});
     const int t = lookup(template_ids, b, "template", "template");
     const int m = lookup(material_ids, b, "material", "material");
+    if (world->materials[m].rigid)
+      throw ConfigError(b.child_path("material"), "a rigid material is for walls: a grain needs a stiffness");
     if (!b.has("position")) throw ConfigError(b.child_path("position"), "required key is missing");
     const Vec3 x = b.vec3("position", Vec3::Zero());
+    if (x.cwiseAbs().maxCoeff() > 1e6) b.at("position").fail("expected a position within 1000 km of the origin");
     const Eigen::Vector4d q = b.vec4("orientation", Eigen::Vector4d(1, 0, 0, 0));
     if (!(q.norm() > 1e-12)) throw ConfigError(b.child_path("orientation"), "expected a non-zero quaternion [w, x, y, z]");
     // the template's spheres were given in their own frame: place the union centroid at x
@@ -153,13 +216,34 @@ std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
   if (root.has("global_damping")) read_global_damping(root.at("global_damping"), world->settings);
 
   const JsonNode ts = root.at("time_step");
-  if (ts.json().is_object()) {
+  const double critical = world->critical_time_step(1.0);
+  bool above_critical = false;  // asked for: a time step, or a start, beyond the stable ones
+  if (ts.json().is_object() && ts.has("fraction")) {
     ts.allow_only({"fraction"});
     const double f = ts.number_in("fraction", 0.33, 0, 1, true);
     world->settings.dt = world->critical_time_step(f);
   } else {
-    const double dt = ts.as_number();
+    // seconds: a number, or {"seconds": dt, "above_critical": true} to run a step above
+    // the critical one on purpose (a stability study; bodies may then move more than a
+    // tenth of their radius per step too)
+    bool& above_ok = above_critical;
+    double dt = 0;
+    if (ts.json().is_object()) {
+      ts.allow_only({"seconds", "above_critical"});
+      dt = ts.number("seconds");
+      above_ok = ts.boolean("above_critical", false);
+    } else {
+      dt = ts.as_number();
+    }
     if (!(dt > 0)) ts.fail("expected a positive time step in seconds, or {\"fraction\": f}");
+    if (dt > critical && !above_ok) {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "the time step " << dt << " s is " << dt / critical << " times the critical step sqrt(m_min / K_max) = "
+          << critical << " s: give {\"fraction\": 0.33}, or {\"seconds\": " << dt
+          << ", \"above_critical\": true} to run it anyway";
+      ts.fail(msg.str());
+    }
     world->settings.dt = dt;
   }
   run.steps = root.integer("steps", 0, 0, 1L << 50);
@@ -170,6 +254,7 @@ std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError("/materials", e.what());
   }
+  check_start(*world, root, above_critical);
   return world;
 }
 

@@ -34,7 +34,10 @@ SimulateReport simulate_scene(const std::string& scene_file, const std::string& 
     try {
       for (long s = 1; s <= run.steps; ++s) {
         world->step();
-        if (s % run.output_every == 0 || s == run.steps) rec.sample(*world);
+        if (s % run.output_every == 0 || s == run.steps) {
+          rec.sample(*world);  // updates the energy state
+          world->check_energy_books();
+        }
       }
     } catch (const InstabilityError&) {
       rec.close();

@@ -133,7 +133,11 @@ TEST_CASE("an unstable run stops with a diagnosis and leaves earlier results alo
   const fs::path out = scratch() / "kept";
   REQUIRE(simulate(kGood, out).status == 0);
   const long lines = count_lines(out / "bodies.csv");
-  const Cli r = simulate(with(R"("time_step": {"fraction": 0.2})", R"("time_step": 1e-2)"), out);
+  // refused as input (exit 2) unless asked for, then stopped with a diagnosis (exit 3)
+  const Cli refused = simulate(with(R"("time_step": {"fraction": 0.2})", R"("time_step": 1e-2)"), out);
+  CHECK(refused.status == 2);
+  CHECK(refused.err.find("times the critical step") != std::string::npos);
+  const Cli r = simulate(with(R"("time_step": {"fraction": 0.2})", R"("time_step": {"seconds": 1e-2, "above_critical": true})"), out);
   INFO(r.err);
   CHECK(r.status == 3);
   CHECK((r.err.find("overlap") != std::string::npos || r.err.find("non-finite") != std::string::npos));
