@@ -18,8 +18,11 @@ double wall_contact_dashpot(const World& w, const WallBox& box, int axis) {
   const int wall_material = w.walls[box.lo[axis]].material;
   const double k = w.max_contact_stiffness();
   double sum = 0;
+  const size_t nm = w.materials.size();
   for (int i = 0; i < w.body_count(); ++i) {
-    const ContactParams p = pair_params(w.materials[w.body_material[i]], w.materials[wall_material]);
+    // the world's table, made once at finalize (a Hertz pair's dashpot comes from a
+    // root search on its restitution: far too dear per body and per servo start)
+    const ContactParams& p = w.pair_params[static_cast<size_t>(w.body_material[i]) * nm + static_cast<size_t>(wall_material)];
     sum += p.model == ContactModel::linear ? 2 * p.damping_ratio * std::sqrt(w.mass[i] * p.kn)
                                            : p.beta_n * std::sqrt(w.mass[i] * k);
   }
