@@ -184,14 +184,17 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   const CliResult r = granlab_cli({"calibrate", "rolling.json", "-o", "cal"}, d);
   REQUIRE(r.status == 0);
   const Json c = read_json_file((d / "cal" / "calibration.json").string());
-  INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["stress_ratio_rms"].dump(1));
+  INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
   CHECK(c["trace"]["verdict"] == "rolling_resistance");
   CHECK(c["trace"]["alike_to_the_top"].is_array());
   const double mu_r = c["after"]["parameters"]["/material/rolling_friction"];
   CHECK(std::abs(mu_r / 0.3 - 1) <= 0.25);
-  const Json& e = c["stress_ratio_rms"];
-  CHECK(e["train"]["after"].get<double>() <= e["train"]["before"].get<double>() / 3);
-  CHECK(e["validate"]["after"].get<double>() < e["validate"]["before"].get<double>() / 2);
+  // the calibration's RMS error (the objective: stress ratio and eps_v curves) cut to a
+  // third on the train tests, and to under a half on the validate test
+  const Json& e = c["errors"];
+  CHECK(e["after"]["train"]["overall"].get<double>() <= e["before"]["train"]["overall"].get<double>() / 3);
+  CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
+  CHECK(c["stress_ratio_rms"]["train"]["after"].get<double>() < c["stress_ratio_rms"]["train"]["before"].get<double>() / 2);
   CHECK(fs::exists(d / "cal" / "report.html"));
   CHECK(fs::exists(d / "cal" / "plots" / "test_rolling_200kPa.png"));
   const std::string result = read_text(d / "cal" / "calibration.json");

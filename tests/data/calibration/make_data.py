@@ -12,14 +12,22 @@ eps_v_pct with contraction positive, sigma_r_kPa, sigma_v_kPa; a record every 0.
 axial strain) and its programme (test_id, sigma_r0_kPa, e0).
     control   the declared model itself, friction 0.45
     rolling   rolling resistance mu_r = 0.3 (friction 0.5)
+    hertz     Hertz-Mindlin contacts (young 135 GPa, poisson 0.25; friction 0.5) over
+              sigma3 = 50-400 kPa: kappa 1.6e4 to 4e3, falling as p^(-2/3), where the
+              declared linear law's falls as 1/p
 """
 import csv, json, os, subprocess, sys, tempfile
 
 SETS = {
     "control": (lambda m: m["material"].update(friction=0.45), [100, 200, 300]),
     "rolling": (lambda m: m["material"].update(rolling_friction=0.3), [100, 200, 300]),
+    "hertz": (lambda m: m.update(material={"model": "hertz_mindlin", "density": 2650, "young": 1.35e11,
+                                           "poisson": 0.25, "friction": 0.5, "restitution": 0.8},
+                                 wall_material={"model": "hertz_mindlin", "young": 1.35e11, "poisson": 0.25,
+                                                "friction": 0.0, "restitution": 0.8}), [50, 100, 200, 400]),
 }
-DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)"}
+DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)",
+               "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)"}
 
 
 def main(granlab, only=None):
