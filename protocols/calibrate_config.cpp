@@ -141,8 +141,9 @@ CalibrationDef read_calibration(const std::string& file) {
     }
     if (d.stiffness.pointers.empty()) ps.fail("expected at least one pointer");
     d.stiffness.kappa = st.number_in("kappa", 0, 0, 1e12, true);
-    d.stiffness.d50 = st.number_in("d50", 0, 0, 1, true, false);
-    if (!st.has("d50")) {
+    if (st.has("d50")) {
+      d.stiffness.d50 = st.number_in("d50", 0, 0, 1, true, false);
+    } else {
       const RunDef r = read_run(d.campaign);
       for (size_t k = 1; k < r.specimen.grading.size() && d.stiffness.d50 == 0; ++k) {
         const auto& [d0, p0] = r.specimen.grading[k - 1];

@@ -8,6 +8,7 @@
 #include "calibrate/trace.hpp"
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
+#include "protocols/calibrate_config.hpp"
 #include "protocols/output_folder.hpp"
 
 #include <catch2/catch.hpp>
@@ -237,4 +238,26 @@ TEST_CASE("a control made with the declared model itself is traced to none", "[c
   CHECK(c["trace"]["verdict"] == "none");
   CHECK(c["after"].is_null());  // nothing added: the errors after are those before
   CHECK(c["stress_ratio_rms"]["validate"]["after"] == c["stress_ratio_rms"]["validate"]["before"]);
+}
+
+TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the grading", "[calibrate]") {
+  const fs::path d = scratch("calibrate", "reader");
+  for (const char* f : {"rolling.json", "rolling.csv", "rolling_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  Json cfg = read_json_file((d / "rolling.json").string());
+  cfg["model"]["stiffness"] = {{"pointers", {"/material/kn", "/material/ks"}}, {"kappa", 1e4}};
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  const CalibrationDef def = read_calibration((d / "c.json").string());
+  CHECK(def.stiffness.d50 == Approx(0.002));  // the median of the grading [[0.0016, 0], [0.0024, 100]]
+  CHECK(def.fit_seeds == std::vector<long>{5});  // the campaign's seed
+  CHECK(def.noise_seeds == std::vector<long>{6, 7});
+  CHECK(def.train == std::vector<std::string>{"rolling_100kPa", "rolling_300kPa"});
+  CHECK(def.validate == std::vector<std::string>{"rolling_200kPa"});
+  CHECK(def.eps_v_sign == EpsVSign::contraction_positive);
+  CHECK(def.fit.algorithm == FitOptions{}.algorithm);
+  CHECK(def.effect_max_evaluations == 2 * def.fit.max_evaluations);
+  CHECK(def.effects.size() == 2);
+  // a typo'd key is refused with its path
+  cfg["fit"]["max_evaluation"] = 3;
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("/fit/max_evaluation: unknown key"));
 }
