@@ -4,6 +4,7 @@
 #include "lab_config.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 namespace granlab {
@@ -107,7 +108,7 @@ CalibrationDef read_calibration(const std::string& file) {
   try {
     read_run(d.campaign);
   } catch (const ConfigError& e) {
-    throw ConfigError("/model/campaign" + e.path, std::string(e.what()).substr(e.path.size() + 2));
+    throw ConfigError("/model/campaign" + e.path, e.detail);
   }
   const JsonNode s3 = mo.at("sigma3");
   for (size_t k = 0; k < s3.expect_array(); ++k) {
@@ -247,6 +248,19 @@ CalibrationDef read_calibration(const std::string& file) {
   }
   d.effect_max_evaluations =
       static_cast<int>(root.integer("effect_max_evaluations", 2 * d.fit.max_evaluations, 1, 10000));
+  // every test used must have a curve to compare: three records in the compared range
+  for (const auto* role : {&d.train, &d.validate})
+    for (const std::string& id : *role) {
+      const TriaxialCurve& c = measured.at(id).curve;
+      int n = 0;
+      for (double e : c.eps_a) n += e >= 0 && e <= d.max_axial_strain;
+      if (n < 3)
+        throw ConfigError("/measured/tests/" + id, "has " + std::to_string(n) + " record(s) with 0 <= eps_a <= " +
+                                                      std::to_string(d.max_axial_strain) + " (fit/max_axial_strain): at least 3 are needed");
+      if (c.eps_a.back() < 0.005)
+        std::fprintf(stderr, "granlab calibrate: test %s ends at eps_a = %.3g %%: is its eps_a_pct column in percent?\n",
+                     id.c_str(), 100 * c.eps_a.back());
+    }
   return d;
 }
 

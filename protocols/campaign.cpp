@@ -99,7 +99,7 @@ std::vector<CampaignRun> expand_campaign(const Json& campaign) {
       r.def = read_run(r.config);
     } catch (const ConfigError& e) {
       if (axes.empty()) throw;
-      throw ConfigError(e.path, std::string(e.what()).substr(e.path.size() + 2) + " (in run " + r.name + ")");
+      throw ConfigError(e.path, e.detail + " (in run " + r.name + ")");
     }
     runs.push_back(std::move(r));
     size_t a = 0;

@@ -18,8 +18,25 @@ using Json = nlohmann::json;
 // Bad input: the message names the path and what was expected. The CLI exits with 2.
 struct ConfigError : std::runtime_error {
   ConfigError(const std::string& path, const std::string& what)
-      : std::runtime_error(path + ": " + what), path(path) {}
-  std::string path;
+      : std::runtime_error(printable(path) + ": " + printable(what)), path(path), detail(what) {}
+  std::string path;    // where (a JSON pointer, a file, an option)
+  std::string detail;  // what was expected or found, without the path
+
+  // Control characters (a NUL in a key would end what() early) as \u00XX.
+  static std::string printable(const std::string& s) {
+    std::string out;
+    for (unsigned char c : s) {
+      if (c >= 0x20 && c != 0x7f) {
+        out += static_cast<char>(c);
+        continue;
+      }
+      static const char* hex = "0123456789abcdef";
+      out += "\\u00";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+    return out;
+  }
 };
 
 // A view of one JSON object in a config, with the path that reaches it.

@@ -10,7 +10,9 @@
 // or the option), 3 the run went unstable (the message says what was seen), 1 anything else.
 #include "campaign.hpp"
 #include "band_tool.hpp"
+#include "calibrate_config.hpp"
 #include "calibrate_tool.hpp"
+#include "scene.hpp"
 #include "../calibrate/measured.hpp"
 #include "json_reader.hpp"
 #include "output_folder.hpp"
@@ -52,7 +54,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   run->add_flag("--force", force, "Rerun runs that are already complete");
   run->add_flag("-q,--quiet", quiet, "No progress lines");
-  bool timers = false;
+  bool timers = false, check_only = false;
+  const char* check_help = "Read and validate the input and the output folder, say what would run, write nothing";
+  run->add_flag("--check", check_only, check_help);
+  sim->add_flag("--check", check_only, check_help);
   run->add_flag("--timers", timers, "Print where each run's time went (phases of the step; also in summary.json)");
 
   std::string shape_file;
@@ -109,6 +114,7 @@ int main(int argc, char** argv) {
   calibrate->add_option("-j,--jobs", cal_opt.jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
   calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all)")->check(CLI::PositiveNumber);
   calibrate->add_flag("--no-plots", cal_no_plots, "Skip the gnuplot pictures");
+  calibrate->add_flag("--check", check_only, check_help);
 
   try {
     app.parse(argc, argv);
@@ -120,6 +126,12 @@ int main(int argc, char** argv) {
   try {
     if (calibrate->parsed()) {
       granlab::check_output_folder(calibration_dir, {calibration_file});
+      if (check_only) {
+        const granlab::CalibrationDef d = granlab::read_calibration(calibration_file);
+        std::fprintf(stderr, "granlab calibrate: %zu train and %zu validate test(s), %zu declared parameter(s), %zu candidate effect(s): valid\n",
+                     d.train.size(), d.validate.size(), d.declared.size(), d.effects.size());
+        return 0;
+      }
       cal_opt.plots = !cal_no_plots;
       return granlab::run_calibration(calibration_file, calibration_dir, cal_opt);
     }
@@ -127,6 +139,12 @@ int main(int argc, char** argv) {
       granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
       const auto runs = granlab::expand_campaign(campaign);
+      if (check_only) {
+        std::fprintf(stderr, "granlab run: %zu run(s), valid:", runs.size());
+        for (const auto& r : runs) std::fprintf(stderr, " %s", r.name.c_str());
+        std::fputc('\n', stderr);
+        return 0;
+      }
       granlab::CampaignOptions opt;
       opt.jobs = jobs;
       opt.threads = threads;
@@ -170,6 +188,13 @@ int main(int argc, char** argv) {
     }
     if (sim->parsed()) {
       granlab::check_output_folder(out_dir, {scene});
+      if (check_only) {
+        granlab::SceneRun sr;
+        const auto w = granlab::build_scene(granlab::read_json_file(scene), sr);
+        std::fprintf(stderr, "granlab simulate: %d bodies, %d sub-spheres, %ld steps of %.6g s: valid\n", w->body_count(),
+                     w->sub_count(), sr.steps, w->settings.dt);
+        return 0;
+      }
       const granlab::SimulateReport r = granlab::simulate_scene(scene, out_dir);
       std::fprintf(stderr, "granlab simulate: %ld bodies, %ld sub-spheres, %ld steps of %.6g s in %.2f s -> %s\n",
                    r.bodies, r.sub_spheres, r.steps, r.dt, r.wall_seconds, out_dir.c_str());

@@ -216,12 +216,17 @@ std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
   if (root.has("global_damping")) read_global_damping(root.at("global_damping"), world->settings);
 
   const JsonNode ts = root.at("time_step");
-  const double critical = world->critical_time_step(1.0);
+  double critical = 0;
+  try {
+    critical = world->critical_time_step(1.0);
+  } catch (const std::invalid_argument&) {
+    throw ConfigError("/materials", "the contact stiffnesses give no time step (a stiffness too small to be represented?)");
+  }
   bool above_critical = false;  // asked for: a time step, or a start, beyond the stable ones
   if (ts.json().is_object() && ts.has("fraction")) {
     ts.allow_only({"fraction"});
     const double f = ts.number_in("fraction", 0.33, 0, 1, true);
-    world->settings.dt = world->critical_time_step(f);
+    world->settings.dt = f * critical;
   } else {
     // seconds: a number, or {"seconds": dt, "above_critical": true} to run a step above
     // the critical one on purpose (a stability study; bodies may then move more than a
