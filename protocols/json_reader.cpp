@@ -181,7 +181,7 @@ Json read_json_file(const std::string& file) {
         element();
         if (depth >= kMaxDepth)
           throw ConfigError(file + " at " + path(), "nested deeper than " + std::to_string(kMaxDepth) + " levels: not a granlab config");
-        levels.push_back({event == Json::parse_event_t::array_start});
+        levels.push_back({event == Json::parse_event_t::array_start, -1, {}, {}});
         break;
       case Json::parse_event_t::object_end:
       case Json::parse_event_t::array_end:

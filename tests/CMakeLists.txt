@@ -28,3 +28,11 @@ target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_BINARY="$<TARGET_FILE:granlab>")
 add_dependencies(granlab_tests granlab)
 catch_discover_tests(granlab_tests)
+
+# A minute of mutation fuzzing of the input readers (tests/fuzz/fuzz_config.py): every
+# garbled scene, campaign, calibration and curve file must end in exit 0 or 2.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME "fuzzed inputs end in exit 0 or 2 (60 s of mutations)"
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_config.py $<TARGET_FILE:granlab> 60 1)
+endif()
