@@ -17,20 +17,23 @@ namespace granlab::test {
 struct CliResult {
   int status = -1;  // exit status; 128 + signal when killed
   std::string err;  // what it wrote to stderr
+  std::string out;  // what it wrote to stdout (granlab_cli only)
 };
 
-// Starts `granlab ARGS...` in `cwd` with stderr into `err_file`; returns its pid.
+// Starts `granlab ARGS...` in `cwd` with stderr into `err_file` (and stdout into
+// `out_file`, or discarded); returns its pid.
 inline pid_t start_granlab(const std::vector<std::string>& args, const std::filesystem::path& cwd,
-                           const std::filesystem::path& err_file) {
+                           const std::filesystem::path& err_file, const std::filesystem::path& out_file = {}) {
   std::vector<std::string> argv_s = {GRANLAB_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   const std::string where = cwd.string(), err = err_file.string();
+  const std::string out = out_file.empty() ? std::string("/dev/null") : out_file.string();
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) dup2(fd, STDERR_FILENO);
-    const int null = open("/dev/null", O_WRONLY);
-    if (null >= 0) dup2(null, STDOUT_FILENO);
+    const int ofd = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (ofd >= 0) dup2(ofd, STDOUT_FILENO);
     if (chdir(where.c_str()) != 0) _exit(126);
     std::vector<char*> argv;
     for (std::string& a : argv_s) argv.push_back(a.data());
@@ -56,10 +59,12 @@ inline CliResult wait_granlab(pid_t pid, const std::filesystem::path& err_file) 
 
 // Runs `granlab ARGS...` in `cwd` to its end.
 inline CliResult granlab_cli(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
-  const std::filesystem::path err = cwd / ".granlab_test_stderr.txt";
-  const pid_t pid = start_granlab(args, cwd, err);
+  const std::filesystem::path err = cwd / ".granlab_test_stderr.txt", out = cwd / ".granlab_test_stdout.txt";
+  const pid_t pid = start_granlab(args, cwd, err, out);
   CliResult r = wait_granlab(pid, err);
+  r.out = read_text(out);
   std::filesystem::remove(err);
+  std::filesystem::remove(out);
   return r;
 }
 

@@ -9,6 +9,8 @@
 #include "lab_fixtures.hpp"
 #include "protocols/lab.hpp"
 
+#include "cli.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <unistd.h>
@@ -20,6 +22,8 @@
 #include <random>
 
 using namespace granlab;
+using granlab::test::CliResult;
+using granlab::test::granlab_cli;
 using granlab::test::small_run;
 namespace fs = std::filesystem;
 
@@ -150,9 +154,7 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
               << noise(rng) << ",0.002\n";
         }
   }
-  const std::string run = std::string(GRANLAB_BINARY) + " band " + (dir / "field.csv").string() + " -o " +
-                          (dir / "out").string() + " --no-plots 2> " + (dir / "log").string();
-  REQUIRE(std::system(run.c_str()) == 0);
+  REQUIRE(granlab_cli({"band", (dir / "field.csv").string(), "-o", (dir / "out").string(), "--no-plots"}, dir).status == 0);
   const Json j = read_json_file((dir / "out" / "band.json").string());
   const Json& v = j["views"]["X1-X3"];
   CHECK(v["detected"].get<bool>());
@@ -166,19 +168,17 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
   CHECK(j["height_profile_removed"].get<bool>());
   // the plain search on request, said in band.json; this band crosses the field, so the
   // two agree
-  REQUIRE(std::system((run + " && " + std::string(GRANLAB_BINARY) + " band " + (dir / "field.csv").string() + " -o " +
-                       (dir / "plain").string() + " --no-plots --keep-height-profile 2>> " + (dir / "log").string())
-                          .c_str()) == 0);
+  REQUIRE(granlab_cli({"band", (dir / "field.csv").string(), "-o", (dir / "plain").string(), "--no-plots", "--keep-height-profile"},
+                      dir)
+              .status == 0);
   const Json plain = read_json_file((dir / "plain" / "band.json").string());
   CHECK_FALSE(plain["height_profile_removed"].get<bool>());
   CHECK(std::abs(plain["views"]["X1-X3"]["inclination_deg"].get<double>() - 60) < 2);
 
   std::ofstream(dir / "bad.csv") << "x,y,z,rx,ry,d\n0,0,0,0,0,1\n";
-  const std::string bad = std::string(GRANLAB_BINARY) + " band " + (dir / "bad.csv").string() + " -o " +
-                          (dir / "bad_out").string() + " 2> " + (dir / "bad_log").string();
-  CHECK(WEXITSTATUS(std::system(bad.c_str())) == 2);
-  std::ifstream log(dir / "bad_log");
-  const std::string msg((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  const CliResult bad = granlab_cli({"band", (dir / "bad.csv").string(), "-o", (dir / "bad_out").string()}, dir);
+  CHECK(bad.status == 2);
+  const std::string& msg = bad.err;
   CHECK(msg.find("rz") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "bad_out"));
 }

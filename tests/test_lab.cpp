@@ -5,6 +5,7 @@
 #include "protocols/lab.hpp"
 #include "protocols/servo.hpp"
 #include "protocols/specimen.hpp"
+#include "cli.hpp"
 #include "harness.hpp"
 #include "lab_fixtures.hpp"
 
@@ -20,6 +21,8 @@
 #include <sstream>
 
 using namespace granlab;
+using granlab::test::CliResult;
+using granlab::test::granlab_cli;
 using granlab::test::small_run;
 namespace fs = std::filesystem;
 
@@ -27,21 +30,10 @@ namespace {
 
 fs::path scratch(const std::string& name) { return test::scratch("lab", name); }
 
-struct Cli {
-  int status;
-  std::string err;
-};
-
-Cli granlab_run(const Json& campaign, const fs::path& out, const std::string& name = "campaign.json") {
+CliResult granlab_run(const Json& campaign, const fs::path& out, const std::string& name = "campaign.json") {
   const fs::path file = out.parent_path() / name;
   std::ofstream(file) << campaign.dump(2);
-  const fs::path log = out.parent_path() / (name + ".log");
-  const std::string cmd = std::string(GRANLAB_BINARY) + " run -q " + file.string() + " -o " + out.string() + " 2> " + log.string();
-  const int raw = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {WEXITSTATUS(raw), ss.str()};
+  return granlab_cli({"run", "-q", file.string(), "-o", out.string()}, out.parent_path());
 }
 
 }  // namespace
@@ -277,7 +269,7 @@ TEST_CASE("a campaign skips complete runs, reruns changed ones, and never overwr
   const fs::path out = scratch("resume") / "out";
   Json c = small_run(R"({"type": "shear", "path": "triaxial_compression", "inertial_number": 1e-3, "axial_strain": 0.004})");
   c["sweep"] = {{"/specimen/seed", {5, 6}}};
-  Cli r = granlab_run(c, out);
+  CliResult r = granlab_run(c, out);
   INFO(r.err);
   REQUIRE(r.status == 0);
   for (const char* run : {"seed=5", "seed=6"}) {
@@ -336,7 +328,7 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
   for (const Case& k : cases) {
     Json c = good;
     c[Json::json_pointer(k.pointer)] = k.value;
-    const Cli r = granlab_run(c, out);
+    const CliResult r = granlab_run(c, out);
     INFO(k.pointer << " -> " << r.err);
     CHECK(r.status == 2);
     CHECK(r.err.find(k.path + ":") != std::string::npos);
@@ -345,19 +337,19 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
     // a membrane holds sigma3, which the constant-volume path leaves free
     Json cv = good;
     cv["stages"][3] = {{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"}};
-    const Cli r = granlab_run(cv, out);
+    const CliResult r = granlab_run(cv, out);
     INFO(r.err);
     CHECK(r.status == 2);
     CHECK(r.err.find("/stages/3/sigma3_boundary:") != std::string::npos);
   }
   Json c = good;
   c["sweep"] = {{"/stages/9/b", {0.1}}};
-  const Cli r = granlab_run(c, out);
+  const CliResult r = granlab_run(c, out);
   CHECK(r.status == 2);
   CHECK(r.err.find("/sweep/~1stages~19~1b") != std::string::npos);
   Json d = good;
   d["sweep"] = {{"/stages/3/b", {0.25, 2.0}}};
-  const Cli r2 = granlab_run(d, out);
+  const CliResult r2 = granlab_run(d, out);
   CHECK(r2.status == 2);
   CHECK(r2.err.find("/stages/3/b:") != std::string::npos);
   CHECK(r2.err.find("b=2") != std::string::npos);
@@ -407,9 +399,9 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
 
 TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b within 0.01, and its report", "[lab][example]") {
   const fs::path out = scratch("quick") / "quick";
-  const std::string run = std::string(GRANLAB_BINARY) + " run -q " + GRANLAB_SOURCE_DIR +
-                          "/examples/quick_true_triaxial.json -o " + out.string();
-  REQUIRE(std::system(run.c_str()) == 0);
+  REQUIRE(granlab_cli({"run", "-q", std::string(GRANLAB_SOURCE_DIR) + "/examples/quick_true_triaxial.json", "-o", out.string()},
+                      out.parent_path())
+              .status == 0);
   const Json s = read_json_file((out / "run" / "summary.json").string());
   INFO(s.dump());
   CHECK(s["max_sigma3_error"].get<double>() < 0.01);
@@ -431,8 +423,8 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
   CHECK(eps_v_end > 0.01);
   CHECK(s["eps_a_at_peak"].get<double>() < 0.09);
   // the report page for it
-  const std::string report = std::string(GRANLAB_BINARY) + " report " + out.string() + " 2> /dev/null";
-  REQUIRE(std::system(report.c_str()) == 0);
+  const std::vector<std::string> report = {"report", out.string()};
+  REQUIRE(granlab_cli(report, out.parent_path()).status == 0);
   CHECK(fs::exists(out / "report.html"));
   {
     std::ifstream md(out / "report.md");
@@ -451,7 +443,7 @@ TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b w
   stale.erase("detector");
   stale["views"]["X1-X3"]["inclination_deg"] = 1.0;
   std::ofstream(out / "run" / "band" / "band.json") << stale.dump();
-  REQUIRE(std::system(report.c_str()) == 0);
+  REQUIRE(granlab_cli(report, out.parent_path()).status == 0);
   const Json redone = read_json_file((out / "run" / "band" / "band.json").string());
   CHECK(redone["detector"].get<int>() == kBandDetectorVersion);
   CHECK(redone["views"]["X1-X3"]["inclination_deg"].get<double>() > 1.0);

@@ -1,6 +1,8 @@
 // `granlab simulate`: scenes from JSON, bad input named by its JSON path, safe outputs.
 #include "protocols/scene.hpp"
 
+#include "cli.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
@@ -34,23 +36,12 @@ fs::path scratch() {
   return d;
 }
 
-struct Cli {
-  int status;
-  std::string err;
-};
+using Cli = granlab::test::CliResult;
 
 Cli simulate(const std::string& scene_text, const fs::path& out) {
   const fs::path dir = scratch();
-  const fs::path scene = dir / "scene.json";
-  std::ofstream(scene) << scene_text;
-  const fs::path log = dir / "stderr.txt";
-  const std::string cmd = std::string(GRANLAB_BINARY) + " simulate " + scene.string() + " -o " +
-                          out.string() + " 2> " + log.string();
-  const int raw = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {WEXITSTATUS(raw), ss.str()};
+  std::ofstream(dir / "scene.json") << scene_text;
+  return granlab::test::granlab_cli({"simulate", (dir / "scene.json").string(), "-o", out.string()}, dir);
 }
 
 std::string with(const std::string& from, const std::string& to) {

@@ -4,6 +4,8 @@
 #include "analysis/shape.hpp"
 #include "protocols/json_reader.hpp"
 
+#include "cli.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -12,6 +14,8 @@
 #include <string>
 
 using namespace granlab;
+using granlab::test::CliResult;
+using granlab::test::granlab_cli;
 
 namespace {
 
@@ -112,13 +116,11 @@ TEST_CASE("the four-sphere search meets its targets and is reproducible", "[shap
 }
 
 TEST_CASE("granlab shape prints sphericity and angularity_deg as JSON", "[shape][cli]") {
-  const std::string out = std::string(GRANLAB_BINARY_DIR) + "/shape_cli_P3.json";
-  const std::string cmd = std::string(GRANLAB_BINARY) + " shape " + GRANLAB_SOURCE_DIR + "/clumps/library/P3.json > " + out;
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  const Json j = read_json_file(out);
+  const CliResult r = granlab_cli({"shape", std::string(GRANLAB_SOURCE_DIR) + "/clumps/library/P3.json"}, GRANLAB_BINARY_DIR);
+  REQUIRE(r.status == 0);
+  const Json j = Json::parse(r.out);
   CHECK(j.at("sphericity").get<double>() == Approx(0.70).margin(0.001));
   CHECK(j.at("angularity_deg").get<double>() == Approx(15.0).margin(0.01));
   // a bad target is refused with exit status 2
-  const std::string bad = std::string(GRANLAB_BINARY) + " shape --sphericity 1.5 --angularity 8 2> /dev/null";
-  CHECK(WEXITSTATUS(std::system(bad.c_str())) == 2);
+  CHECK(granlab_cli({"shape", "--sphericity", "1.5", "--angularity", "8"}, GRANLAB_BINARY_DIR).status == 2);
 }
