@@ -54,7 +54,7 @@ inline std::string read_text(const std::filesystem::path& f) {
 inline CliResult wait_granlab(pid_t pid, const std::filesystem::path& err_file) {
   int raw = 0;
   waitpid(pid, &raw, 0);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw), read_text(err_file)};
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw), read_text(err_file), {}};
 }
 
 // Runs `granlab ARGS...` in `cwd` to its end.
