@@ -231,17 +231,16 @@ std::unique_ptr<World> build_scene(const Json& json, SceneRun& run) {
     // seconds: a number, or {"seconds": dt, "above_critical": true} to run a step above
     // the critical one on purpose (a stability study; bodies may then move more than a
     // tenth of their radius per step too)
-    bool& above_ok = above_critical;
     double dt = 0;
     if (ts.json().is_object()) {
       ts.allow_only({"seconds", "above_critical"});
       dt = ts.number("seconds");
-      above_ok = ts.boolean("above_critical", false);
+      above_critical = ts.boolean("above_critical", false);
     } else {
       dt = ts.as_number();
     }
     if (!(dt > 0)) ts.fail("expected a positive time step in seconds, or {\"fraction\": f}");
-    if (dt > critical && !above_ok) {
+    if (dt > critical && !above_critical) {
       std::ostringstream msg;
       msg.precision(3);
       msg << "the time step " << dt << " s is " << dt / critical << " times the critical step sqrt(m_min / K_max) = "
