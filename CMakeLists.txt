@@ -3,8 +3,8 @@ project(granlab VERSION 0.1.0 LANGUAGES C CXX)
 
 # granlab: a multi-sphere DEM engine and virtual soil laboratory.
 # Layers (each a static library; dependencies point down only):
-#   granlab_clumps  <- granlab_engine <- granlab_analysis <- granlab_protocols <- granlab (CLI)
-#   granlab_calibrate (measured curves, features, fit, trace; no JSON) <- granlab_protocols
+#   granlab_clumps <- granlab_engine <- granlab_analysis <- granlab_lab <- granlab_app <- granlab (CLI)
+#   granlab_calibrate (measured curves, features, fit, trace; no JSON) <- granlab_app
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -37,7 +37,8 @@ add_library(granlab_clumps STATIC clumps/clump_template.cpp clumps/scale.cpp)
 target_include_directories(granlab_clumps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
 
-add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp)
+add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp engine/neighbours.cpp
+                                   engine/contacts.cpp engine/integrate.cpp engine/energy.cpp)
 target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
 add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp analysis/macro.cpp analysis/hdf5_output.cpp
@@ -50,17 +51,23 @@ add_library(granlab_calibrate STATIC calibrate/features.cpp calibrate/measured.c
 target_include_directories(granlab_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granlab_calibrate PUBLIC Eigen3::Eigen PRIVATE NLopt::nlopt)
 
-add_library(granlab_protocols STATIC protocols/json_reader.cpp protocols/scene.cpp
-                                     protocols/specimen.cpp protocols/simulate.cpp
-                                     protocols/servo.cpp protocols/membrane.cpp protocols/lab_config.cpp protocols/lab.cpp
-                                     protocols/campaign.cpp protocols/shape_tool.cpp protocols/output_folder.cpp protocols/gnuplot.cpp
-                                     protocols/calibrate_config.cpp protocols/calibrate_tool.cpp protocols/calibrate_report.cpp
-                                     protocols/band_tool.cpp protocols/report.cpp)
-target_link_libraries(granlab_protocols PUBLIC granlab_analysis granlab_calibrate nlohmann_json::nlohmann_json)
-target_compile_definitions(granlab_protocols PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
+# the laboratory, C++ only: specimens, stages, servo, membrane (no JSON, no files)
+add_library(granlab_lab STATIC lab/defs.cpp lab/loose_specimen.cpp lab/specimen.cpp lab/servo.cpp lab/membrane.cpp
+                               lab/stages.cpp lab/shear.cpp lab/run.cpp)
+target_link_libraries(granlab_lab PUBLIC granlab_analysis)
 
-add_executable(granlab protocols/main.cpp)
-target_link_libraries(granlab PRIVATE granlab_protocols CLI11::CLI11)
+# the command line: config readers (app/config, the only code that knows the JSON
+# spelling), run folders, campaigns, band, report, shape, simulate, calibrate
+add_library(granlab_app STATIC app/config/json_reader.cpp app/config/scene.cpp app/config/run_config.cpp
+                               app/config/calibrate_config.cpp
+                               app/run_folder.cpp app/simulate.cpp app/campaign.cpp app/shape_tool.cpp
+                               app/output_folder.cpp app/gnuplot.cpp app/calibrate_tool.cpp app/calibrate_report.cpp
+                               app/band_tool.cpp app/report.cpp)
+target_link_libraries(granlab_app PUBLIC granlab_lab granlab_calibrate nlohmann_json::nlohmann_json)
+target_compile_definitions(granlab_app PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
+
+add_executable(granlab app/main.cpp)
+target_link_libraries(granlab PRIVATE granlab_app CLI11::CLI11)
 
 if(GRANLAB_BUILD_TESTS)
   enable_testing()

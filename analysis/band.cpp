@@ -1,6 +1,8 @@
 // analysis/band.cpp -- shear-band detection; the algorithm is described in band.hpp.
 #include "band.hpp"
 
+#include "../engine/random.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -11,13 +13,6 @@ namespace granlab {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
-
-uint64_t splitmix64(uint64_t& state) {
-  uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 // Normalised ranks in [0, 1] (ties broken by index, so the result is deterministic).
 std::vector<double> ranks(const std::vector<double>& v) {
@@ -216,12 +211,12 @@ struct Detector {
       if (use[i]) taking.push_back(i);
     const int perms = is_view ? opt.permutations : opt.permutations_3d;
     std::vector<std::vector<double>> shuffled(perms, u);
-    uint64_t state = seed;
+    Rng state(seed);
     std::vector<const std::vector<double>*> fields{&u};
     for (int p = 0; p < perms; ++p) {
       if (p > 0) shuffled[p] = shuffled[p - 1];
       for (size_t k = taking.size(); k > 1; --k) {
-        const size_t j = splitmix64(state) % k;
+        const size_t j = state.next() % k;
         std::swap(shuffled[p][taking[k - 1]], shuffled[p][taking[j]]);
       }
       fields.push_back(&shuffled[p]);
@@ -333,13 +328,13 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     if (vb.best.significant && opt.half_samples > 1) {
       // the angle's spread: the same search on random halves of the particles
       std::vector<double> incl;
-      uint64_t state = opt.seed + 1000 + k;
+      Rng state(opt.seed + 1000 + k);
       std::vector<size_t> order(n);
       for (int r = 0; r < opt.half_samples; ++r) {
         for (size_t i = 0; i < n; ++i) order[i] = i;
         std::vector<char> half(n, 0);
         for (size_t m = 0; m < n / 2; ++m) {
-          const size_t j = m + splitmix64(state) % (n - m);
+          const size_t j = m + state.next() % (n - m);
           std::swap(order[m], order[j]);
           half[order[m]] = 1;
         }

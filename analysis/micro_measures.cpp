@@ -7,7 +7,7 @@ namespace granlab {
 double unbalanced_force_index(const World& w) {
   double contact_sq = 0;
   long nc = 0;
-  for (const auto* list : {&w.loads, &w.wall_loads})
+  for (const auto* list : {&w.pairs.loads, &w.wall_contacts.loads})
     for (const ContactLoad& c : *list) {
       const double f2 = c.force.squaredNorm();
       contact_sq += f2;
@@ -28,7 +28,7 @@ std::vector<int> particle_contact_numbers(const World& w) {
   uint32_t last_a = UINT32_MAX, last_b = UINT32_MAX;
   std::vector<uint32_t> seen_with;  // bodies already counted for the current lower body
   uint32_t current = UINT32_MAX;
-  for (const Contact& c : w.contacts) {
+  for (const Contact& c : w.pairs) {
     if (!c.touching) continue;
     const uint32_t a = w.sub_body[c.sub_a], b = w.sub_body[c.sub_b];
     if (a != current) {
@@ -46,13 +46,22 @@ std::vector<int> particle_contact_numbers(const World& w) {
   return degree;
 }
 
+std::optional<double> mechanical_coordination(const std::vector<double>& contacts) {
+  double sum = 0;
+  long n0 = 0, n1 = 0;
+  for (double c : contacts) {
+    sum += c;
+    n0 += c == 0;
+    n1 += c == 1;
+  }
+  const long denom = static_cast<long>(contacts.size()) - n0 - n1;
+  if (denom <= 0) return std::nullopt;
+  return (sum - n1) / denom;
+}
+
 double mechanical_coordination_number(const World& w) {
   const std::vector<int> degree = particle_contact_numbers(w);
-  long nc2 = 0, n0 = 0, n1 = 0;
-  for (int d : degree) nc2 += d;
-  for (int d : degree) n0 += d == 0, n1 += d == 1;
-  const long denom = w.body_count() - n0 - n1;
-  return denom > 0 ? double(nc2 - n1) / denom : 0.0;
+  return mechanical_coordination(std::vector<double>(degree.begin(), degree.end())).value_or(0.0);
 }
 
 }  // namespace granlab

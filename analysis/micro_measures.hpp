@@ -3,6 +3,9 @@
 
 #include "../engine/world.hpp"
 
+#include <optional>
+#include <vector>
+
 namespace granlab {
 
 // Unbalanced force index (Ng 2006; seed 004 eq. 12):
@@ -14,6 +17,9 @@ double unbalanced_force_index(const World& w);
 // Nc counting touching particle pairs once however many sub-sphere pairs touch, N0 and
 // N1 the particles with 0 and 1 particle contacts. Walls are not particles.
 double mechanical_coordination_number(const World& w);
+// The same from the particle contact numbers of any set of particles (sum c = 2 Nc);
+// empty when no particle has two contacts or more.
+std::optional<double> mechanical_coordination(const std::vector<double>& contacts);
 
 // Per particle: the number of other particles it touches (a clump pair touching at
 // several sub-spheres counts once; walls are not counted).

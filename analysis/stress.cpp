@@ -19,28 +19,16 @@ ParticleStress particle_stresses(const World& w) {
   ParticleStress out;
   out.sigma.assign(n, Mat3::Zero());
   out.moment.assign(n, Vec3::Zero());
-  for (size_t k = 0; k < w.contacts.size(); ++k) {
-    const Contact& c = w.contacts[k];
-    if (!c.touching) continue;
-    const ContactLoad& l = w.loads[k];
-    // l.force acts on side B; side A feels its opposite at the same point
-    add_contact(w, w.sub_body[c.sub_b], l.force, l.point, out.sigma, out.moment);
-    add_contact(w, w.sub_body[c.sub_a], -l.force, l.point, out.sigma, out.moment);
-  }
-  for (size_t k = 0; k < w.wall_contacts.size(); ++k) {
-    const Contact& c = w.wall_contacts[k];
-    if (!c.touching) continue;
-    add_contact(w, w.sub_body[c.sub_a], w.wall_loads[k].force, w.wall_loads[k].point, out.sigma, out.moment);
-  }
-  for (const PointLoad& l : w.point_loads) add_contact(w, l.body, l.force, l.point, out.sigma, out.moment);
-  if (w.rolling_resistance()) {
-    for (size_t k = 0; k < w.contacts.size(); ++k) {
-      const Contact& c = w.contacts[k];
-      out.moment[w.sub_body[c.sub_b]] += w.couples[k];
-      out.moment[w.sub_body[c.sub_a]] -= w.couples[k];
+  // the force acts on c.body; a pair's other body feels its opposite at the same point
+  w.for_each_touching([&](const TouchingContact& c) {
+    add_contact(w, c.body, c.load.force, c.load.point, out.sigma, out.moment);
+    out.moment[c.body] += c.couple;
+    if (c.other >= 0) {
+      add_contact(w, static_cast<uint32_t>(c.other), -c.load.force, c.load.point, out.sigma, out.moment);
+      out.moment[c.other] -= c.couple;
     }
-    for (size_t k = 0; k < w.wall_contacts.size(); ++k) out.moment[w.sub_body[w.wall_contacts[k].sub_a]] += w.wall_couples[k];
-  }
+  });
+  for (const PointLoad& l : w.point_loads) add_contact(w, l.body, l.force, l.point, out.sigma, out.moment);
   for (int p = 0; p < n; ++p) out.sigma[p] /= w.templates[w.body_template[p]].volume;
   return out;
 }

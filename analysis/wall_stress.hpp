@@ -21,7 +21,8 @@ Vec3 box_lengths(const World& w, const WallBox& box);
 
 // Normal stress on each axis (Pa, compression positive): the mean of the normal forces
 // on the two opposite walls divided by the current face area, which is the product of the
-// other two edge lengths (design.md "Walls").
+// other two edge lengths (design.md "Walls"). A wall's force is that of its contacts plus
+// the reaction of the point loads applied through it (PointLoad::through_wall).
 Vec3 wall_stresses(const World& w, const WallBox& box);
 
 }  // namespace granlab

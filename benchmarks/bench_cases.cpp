@@ -1,7 +1,7 @@
 // benchmarks/bench_cases.cpp -- the standard speed cases of granlab (performance issue).
 //
 // What it runs (every specimen built by the laboratory's own builder and stages,
-// protocols/lab.hpp: loose cube, compaction at I = 1e-2 with frictionless grains, servo
+// lab/run.hpp: loose cube, compaction at I = 1e-2 with frictionless grains, servo
 // consolidation to 100 kPa; kappa = Kn / (p d50) = 1e4, grains 1.6-2.4 mm, friction 0.5):
 //   a  2,300 four-sphere clumps (the library's P2, seed 004's count), consolidated at
 //      100 kPa, shearing at b = 0.5 through the laboratory's shear stage: servo on two
@@ -41,7 +41,7 @@ namespace {
 
 size_t touching(const World& w) {
   size_t t = 0;
-  for (const Contact& c : w.contacts) t += c.touching;
+  for (const Contact& c : w.pairs) t += c.touching;
   for (const Contact& c : w.wall_contacts) t += c.touching;
   return t;
 }
@@ -57,7 +57,7 @@ void time_case(const std::string& name, const Specimen& prepared, long steps, in
     size_t contacts = 0;
     World::Timers phases;
     for (int rep = 0; rep < reps; ++rep) {
-      Specimen sp = copy_of(prepared);
+      Specimen sp = prepared.copy();
       sp.world->step();  // outside the timing: the thread pool starts
       sp.world->timers = {};
       const auto t0 = std::chrono::steady_clock::now();
@@ -84,9 +84,9 @@ void time_case(const std::string& name, const Specimen& prepared, long steps, in
 }
 
 // The laboratory's shear stage from the prepared state for `steps` steps.
-void shear_case(const std::string& name, const Specimen& prepared, int n, const char* spheres, const char* path,
+void shear_case(const std::string& name, const Specimen& prepared, int n, const ClumpTemplate& shape, ShearPath path,
                 long steps, int reps) {
-  const RunDef def = shear_stage(n, spheres, path, steps);
+  const RunDef def = shear_stage(n, shape, path, steps);
   time_case(name, prepared, steps, reps, [&](Specimen& sp) { run_stages(def, sp, {}); });
 }
 
@@ -145,22 +145,22 @@ int main(int argc, char** argv) {
   const long scale = quick ? 10 : 1;
   omp_set_num_threads(2);
   if (cases.count("a")) {
-    const Specimen sp = dense_packing(2300, kP2);
-    shear_case("a_clumps_P2_2300_b0.5", sp, 2300, kP2, "true_triaxial", 2000 / scale, 3);
+    const Specimen sp = dense_packing(2300, p2());
+    shear_case("a_clumps_P2_2300_b0.5", sp, 2300, p2(), ShearPath::true_triaxial, 2000 / scale, 3);
   }
   if (cases.count("b")) {
     omp_set_num_threads(2);
-    const Specimen sp = dense_packing(20000, kSphere);
-    shear_case("b_spheres_20000_triaxial", sp, 20000, kSphere, "triaxial_compression", 1000 / scale, 3);
+    const Specimen sp = dense_packing(20000, sphere());
+    shear_case("b_spheres_20000_triaxial", sp, 20000, sphere(), ShearPath::triaxial_compression, 1000 / scale, 3);
   }
   if (cases.count("c")) {
     omp_set_num_threads(2);
-    const Specimen s3 = dense_packing(1000, kSphere);
+    const Specimen s3 = dense_packing(1000, sphere());
     // a few hundred steps each: with the walls at rest a packing at kappa = 1e4 relaxes
     // its stress by creep within thousands of steps (1e-4 of strain unloads it)
     engine_case("c_spheres_1e3", s3, 600 / scale, 3);
     omp_set_num_threads(2);
-    const Specimen s4 = dense_packing(10000, kSphere);
+    const Specimen s4 = dense_packing(10000, sphere());
     engine_case("c_spheres_1e4", s4, 300 / scale, 3);
     {
       const Specimen s5 = tiled(s4, 5, 2, 1);

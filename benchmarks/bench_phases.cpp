@@ -22,7 +22,7 @@ const World& packing(bool clumps) {
   static std::map<bool, std::unique_ptr<World>> cache;
   auto& slot = cache[clumps];
   if (!slot) {
-    Specimen sp = bench::dense_packing(clumps ? 500 : 5000, clumps ? bench::kP2 : bench::kSphere);
+    Specimen sp = bench::dense_packing(clumps ? 500 : 5000, clumps ? bench::p2() : bench::sphere());
     for (Wall& w : sp.world->walls) w.velocity = 0;
     slot = std::move(sp.world);
   }
@@ -42,7 +42,7 @@ void BM_contact_forces(benchmark::State& state) {
   set_threads(state);
   World w = packing(state.range(0));
   for (auto _ : state) w.compute_contact_forces();
-  state.SetItemsProcessed(state.iterations() * (w.contacts.size() + w.wall_contacts.size()));
+  state.SetItemsProcessed(state.iterations() * (w.pairs.size() + w.wall_contacts.size()));
 }
 
 void BM_gather_integrate(benchmark::State& state) {

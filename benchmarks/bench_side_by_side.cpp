@@ -18,6 +18,8 @@
 
 #include "analysis/micro_measures.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <omp.h>
 
 #include <algorithm>
@@ -36,7 +38,7 @@ void put_at_rest(World& w) {
   for (Vec3& v : w.velocity) v.setZero();
   for (Vec3& l : w.ang_momentum) l.setZero();
   for (Vec3& o : w.ang_velocity) o.setZero();
-  for (Contact& c : w.contacts) c.spring.setZero();
+  for (Contact& c : w.pairs) c.spring.setZero();
   for (Contact& c : w.wall_contacts) c.spring.setZero();
   for (Wall& x : w.walls) x.velocity = 0;
 }
@@ -50,7 +52,7 @@ double mean_particle_contacts(const World& w) {
 
 void export_packing(const Specimen& sp, const std::string& file, double rate, const Material& m) {
   const World& w = *sp.world;
-  Json j;
+  nlohmann::json j;
   j["dt"] = w.settings.dt;
   j["strain_rate"] = rate;
   j["sigma3"] = 1e5;
@@ -68,9 +70,9 @@ void export_packing(const Specimen& sp, const std::string& file, double rate, co
   Vec3 lo, hi;
   for (int k = 0; k < 3; ++k) lo[k] = w.walls[sp.box.lo[k]].position, hi[k] = w.walls[sp.box.hi[k]].position;
   j["walls"] = {{"lo", {lo.x(), lo.y(), lo.z()}}, {"hi", {hi.x(), hi.y(), hi.z()}}};
-  j["clumps"] = Json::array();
+  j["clumps"] = nlohmann::json::array();
   for (int i = 0; i < w.body_count(); ++i) {
-    Json spheres = Json::array();
+    nlohmann::json spheres = nlohmann::json::array();
     const uint32_t s1 = i + 1 < w.body_count() ? w.first_sub[i + 1] : static_cast<uint32_t>(w.sub_count());
     for (uint32_t s = w.first_sub[i]; s < s1; ++s)
       spheres.push_back({w.sub_position[s].x(), w.sub_position[s].y(), w.sub_position[s].z(), w.sub_radius[s]});
@@ -92,13 +94,13 @@ int main(int argc, char** argv) {
   const long steps = std::atol(argv[4]);
   std::filesystem::create_directories(dir);
   omp_set_num_threads(2);
-  const char* spheres = clumps ? kP2 : kSphere;
-  Specimen prepared = dense_packing(n, spheres);
+  const ClumpTemplate shape = clumps ? p2() : sphere();
+  Specimen prepared = dense_packing(n, shape);
   put_at_rest(*prepared.world);
   const double rho = prepared.world->materials[0].density;
   const double rate = 1e-3 / (prepared.d50 * std::sqrt(rho / 1e5));  // I = 1e-3 at 100 kPa
   export_packing(prepared, (dir / "packing.json").string(), rate, prepared.world->materials[0]);
-  const RunDef def = shear_stage(n, spheres, "true_triaxial", steps, rate);
+  const RunDef def = shear_stage(n, shape, ShearPath::true_triaxial, steps, rate);
 
   for (int threads : {1, 2}) {
     omp_set_num_threads(threads);
@@ -106,7 +108,7 @@ int main(int argc, char** argv) {
     Vec3 sigma = Vec3::Zero();
     double z = 0;
     for (int rep = 0; rep < 3; ++rep) {
-      Specimen sp = copy_of(prepared);
+      Specimen sp = prepared.copy();
       const auto t0 = std::chrono::steady_clock::now();
       run_stages(def, sp, {});
       times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -21,6 +21,7 @@ using Quat = Eigen::Quaterniond;
 struct SubSphere {
   Vec3 center;    // m, in the frame the list is given in (body frame once built)
   double radius;  // m
+  bool operator==(const SubSphere&) const = default;
 };
 
 struct ClumpTemplate {
@@ -35,6 +36,7 @@ struct ClumpTemplate {
   Mat3 input_rotation = Mat3::Identity();
   Vec3 input_centroid = Vec3::Zero();
   bool is_sphere() const { return spheres.size() == 1; }
+  bool operator==(const ClumpTemplate&) const = default;
 };
 
 // Mass properties (per unit density) of a union of spheres about the origin of the

@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 
+#include <cmath>
+
 namespace granlab {
 
 using Vec3 = Eigen::Vector3d;
@@ -24,10 +26,32 @@ struct ContactGeometry {
 struct ContactOutput {
   Vec3 force;               // N, on B: normal plus tangential
   double fn;                // N, normal force magnitude (>= 0 with the tension cut-off)
-  double elastic_energy;    // J, stored in the normal and tangential springs now
   double friction_work;     // J, dissipated by Coulomb slip during this step
   double damping_work;      // J, dissipated by the dashpots during this step
 };
+
+// Hertz-Mindlin at overlap delta (material.hpp): the contact radius a = sqrt(R* delta),
+// the normal tangent stiffness Sn = 2 E* a and the tangential stiffness Kt = 8 G* a.
+struct HertzStiffness {
+  double a, sn, kt;
+};
+inline HertzStiffness hertz_stiffness(const ContactParams& p, double eff_radius, double overlap) {
+  const double a = std::sqrt(eff_radius * overlap);
+  return {a, 2 * p.e_star * a, 8 * p.g_star * a};
+}
+
+// Turns a vector stored in a contact's old tangent plane into the plane normal to n,
+// keeping its length (the history of a contact whose normal has turned).
+inline void rotate_into_plane(Vec3& v, const Vec3& n) {
+  const double old_len = v.norm();
+  v -= v.dot(n) * n;
+  const double new_len = v.norm();
+  if (new_len > 0) v *= old_len / new_len;
+}
+
+// The energy stored in a touching contact's normal and tangential springs (J) at
+// `overlap` with tangential spring force `spring`.
+double contact_elastic_energy(const ContactParams& p, double eff_radius, double overlap, const Vec3& spring);
 
 // One step of the contact law. `spring` is the stored tangential spring force on B
 // (world frame); it is rotated into the current contact plane (projected and rescaled
@@ -42,7 +66,6 @@ double rolling_stiffness(const ContactParams& p, double eff_radius, double overl
 
 struct RollingOutput {
   Vec3 moment;            // N m, the couple on B (A receives its opposite)
-  double elastic_energy;  // J, stored in the rolling spring now
   double plastic_work;    // J, dissipated by rolling slip during this step
 };
 

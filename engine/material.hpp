@@ -57,6 +57,7 @@ struct Material {
   bool tangential_damping = true;  // Hertz-Mindlin: tangential dashpot with the normal's beta
   double rolling_friction = 0;       // -, mu_r of the rolling resistance (0: none)
   double rolling_stiffness = 1;      // -, beta_r: Kr = beta_r Kt R*^2
+  bool operator==(const Material&) const = default;
 };
 
 // Parameters of a contact between two materials, after the mixing rules:

@@ -1,9 +1,10 @@
 // engine/world.hpp -- a world of rigid multi-sphere clumps between rigid planar walls.
 //
 // The world knows nothing of soil tests. `step()` advances it by one time step:
-//   update_neighbours -> contact_forces -> move_bodies (sum onto clumps, then integrate)
-// Walls move with the velocity their owner (a protocol) gives them; the engine reports
-// the force the particles exert on each wall.
+//   neighbours (neighbours.cpp) -> contact forces (contacts.cpp) -> move bodies (sum onto
+//   clumps, then integrate; integrate.cpp); the energy books in energy.cpp.
+// Walls move with the velocity their owner gives them; the engine reports the force the
+// particles' contacts exert on each wall.
 #pragma once
 
 #include "../clumps/clump_template.hpp"
@@ -24,7 +25,7 @@ namespace granlab {
 //            alpha in [0, 1).
 //   viscous  mass-proportional damping: F -= alpha m v, M -= alpha I omega; alpha in 1/s.
 // Seed 004 table 2 gives "global damping 1.0" without its convention; granlab offers
-// both forms and lets the config choose (see protocols/ for the defaults of the tests).
+// both forms and lets its user choose.
 enum class GlobalDamping { none, local, viscous };
 
 struct Wall {
@@ -34,9 +35,8 @@ struct Wall {
   double position = 0;       // m, along the axis
   double velocity = 0;       // m/s, along the axis, set by the wall's owner
   int material = 0;          // index into World::materials
-  // false: a reference plane that takes no contacts, placed by its owner, whose
-  // wall_force the owner sets (the mean surface of a pressure membrane and the force of
-  // the particles on it, protocols/membrane.hpp); switch with World::set_wall_active
+  // false: a reference plane that takes no contacts (its wall_force stays zero), placed
+  // by its owner; switch with World::set_wall_active
   bool active = true;
   double normal_sign() const { return side == 0 ? 1.0 : -1.0; }
 };
@@ -46,10 +46,13 @@ struct Wall {
 // pair stays a candidate; its tangential spring is the contact's history. What the last
 // force evaluation produced is in the parallel ContactLoad array (the force gather reads
 // only that, so its stride is short).
+//   pair:  the normal points from sub_a to sub_b, the force acts on sub_b (its opposite on sub_a)
+//   wall:  sub_a is the sub-sphere, sub_b the wall; the normal points from the wall into
+//          the sub-sphere and the force acts on the sub-sphere (its opposite on the wall)
 struct Contact {
   uint64_t key;       // (sub_a << 32) | sub_b for a pair, sub_a < sub_b; (sub << 8) | wall
-  uint32_t sub_a;     // global sub-sphere index of side A
-  uint32_t sub_b;     // side B: global sub-sphere index, or the wall index
+  uint32_t sub_a;     // global sub-sphere index (of side A of a pair; the sub-sphere of a wall contact)
+  uint32_t sub_b;     // side B of a pair: global sub-sphere index; of a wall contact: the wall index
   uint32_t params;    // index into World::pair_params
   uint32_t touching;  // 1 when in contact at the last force evaluation
   Vec3 spring;        // N, tangential spring force on B, world frame (history)
@@ -58,20 +61,54 @@ struct Contact {
 static_assert(sizeof(Contact) == 56, "Contact record layout changed: check cache use");
 
 struct ContactLoad {
-  Vec3 force;           // N, total contact force on B at the last step (0 if apart)
+  Vec3 force;           // N, total contact force at the last step (0 if apart), on the side the record names
   Vec3 point;           // m, contact point at the last step
   float friction_work;  // J, slip dissipation (sliding and rolling) during the last step (shared by both bodies)
   float damping_work;   // J, dashpot dissipation during the last step
 };
 static_assert(sizeof(ContactLoad) == 56, "ContactLoad layout changed: check cache use");
 
+// The contacts of one kind (sub-sphere pairs, or sub-spheres on walls), sorted by key:
+// the records, their loads at the last step, and with rolling resistance (material.hpp)
+// their couples, which are also the rolling history (zero while apart; empty when no
+// pair of the world has rolling friction). Indexing and iteration give the records.
+struct ContactList {
+  std::vector<Contact> records;
+  std::vector<ContactLoad> loads;
+  std::vector<Vec3> couples;  // on the side the force acts on
+
+  size_t size() const { return records.size(); }
+  bool empty() const { return records.empty(); }
+  Contact& operator[](size_t k) { return records[k]; }
+  const Contact& operator[](size_t k) const { return records[k]; }
+  auto begin() { return records.begin(); }
+  auto end() { return records.end(); }
+  auto begin() const { return records.begin(); }
+  auto end() const { return records.end(); }
+};
+
+// One touching contact as the analysis reads it (World::for_each_touching): the force
+// and couple act on `body` at `point`; their opposites act on `other` (a body), or on a
+// wall when `other` is negative.
+struct TouchingContact {
+  uint32_t body;
+  int64_t other;          // body index, or -1 - wall index
+  const Contact& record;
+  const ContactLoad& load;
+  Vec3 couple;            // N m (zero without rolling resistance)
+  double eff_radius;      // m, R* (the sub-sphere's radius on a wall)
+  double min_radius;      // m, the smaller radius (the sub-sphere's on a wall)
+};
+
 // A force on a body from outside the contacts, acting at a point (world frame): it adds
 // its force and its moment about the centroid to the body's, and enters the Love-Weber
-// stress as a wall contact does.
+// stress as a wall contact does. `through_wall`: the wall whose face the load is applied
+// across in place of that wall's contacts (-1: none); a boundary's stress counts it.
 struct PointLoad {
   uint32_t body;
   Vec3 force;  // N
   Vec3 point;  // m
+  int through_wall = -1;
 };
 
 struct Energy {
@@ -147,7 +184,7 @@ class World {
   void compute_contact_forces();  // every candidate pair and wall contact, in parallel
   void move_bodies();             // force gather per body, integration, sub-sphere poses
 
-  // -- state (read by protocols and analysis) -------------------------------------
+  // -- state ----------------------------------------------------------------------
   WorldSettings settings;
   std::vector<Material> materials;
   std::vector<ClumpTemplate> templates;
@@ -161,7 +198,7 @@ class World {
   std::vector<Vec3> ang_velocity;      // rad/s, world frame, at the half step
   std::vector<Vec3> force;             // N, total at the last force evaluation
   std::vector<Vec3> torque;            // N m, about the centroid, world frame
-  // Loads on the bodies from outside the contacts (a pressure membrane), set by their
+  // Loads on the bodies from outside the contacts (a pressure on a boundary), set by their
   // owner before a step and added to the contact forces in it (see PointLoad); their
   // work goes to Energy::external_work.
   std::vector<PointLoad> point_loads;
@@ -181,23 +218,21 @@ class World {
   std::vector<uint32_t> sub_body;      // owner
 
   std::vector<Wall> walls;
-  std::vector<Vec3> wall_force;        // N, force of the particles on each wall, last step
+  std::vector<Vec3> wall_force;        // N, force of the particles' contacts on each wall, last step
   std::vector<int> wall_contact_count; // touching sub-sphere contacts on each wall, last step
   // m/s, the mean velocity along each wall's axis of the bodies touching it at the last
   // force evaluation, weighted by their normal contact forces (0 when none touch): the
-  // speed at which the wall keeps its contacts' overlaps, which the servo feeds forward
+  // speed at which the wall would keep its contacts' overlaps
   std::vector<double> wall_contact_velocity;
 
-  std::vector<Contact> contacts;       // sub-sphere pairs, sorted by key
-  std::vector<ContactLoad> loads;      // contacts[k]'s force at the last step
-  std::vector<Contact> wall_contacts;  // sub-sphere / wall, sorted by key
-  std::vector<ContactLoad> wall_loads; // wall_contacts[k]'s force (on the particle)
-  // Rolling resistance (material.hpp), only when some pair has rolling friction at
-  // finalize (else empty): contacts[k]'s couple on side B at the last step, which is
-  // also its rolling history (zero while apart); wall_couples: on the particle.
-  std::vector<Vec3> couples;
-  std::vector<Vec3> wall_couples;
+  ContactList pairs;          // sub-sphere pairs
+  ContactList wall_contacts;  // sub-spheres on walls
+  // some pair has rolling friction (set at finalize): the lists carry couples
   bool rolling_resistance() const { return rolling_; }
+  // Calls fn(const TouchingContact&) for every touching contact, pairs then walls, each
+  // in key order.
+  template <class Fn>
+  void for_each_touching(Fn&& fn) const;
 
   Energy energy;
   double time = 0;                     // s
@@ -217,7 +252,7 @@ class World {
   // stiffness met too suddenly. The message names the time step against the critical one.
   void check_energy_books(double factor = 2.0) const;
 
-  // Per-phase wall-clock seconds, accumulated (see print_timers in protocols).
+  // Per-phase wall-clock seconds, accumulated.
   struct Timers {
     double neighbours = 0;  // displacement check and rebuilds of the neighbour list
     double forces = 0;      // contact forces (pairs and walls), wall forces
@@ -248,7 +283,28 @@ class World {
   void gather_body(size_t i, double& friction_work, double& damping_work);
   void update_sub_positions();
   void check_health() const;
+  void rebuild_list(ContactList& list, const std::vector<std::vector<uint64_t>>& keys, bool wall);
+  double wall_contact_forces();  // returns the worst overlap ratio
 };
+
+template <class Fn>
+void World::for_each_touching(Fn&& fn) const {
+  const Vec3 none = Vec3::Zero();
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const Contact& c = pairs[k];
+    if (!c.touching) continue;
+    const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+    fn(TouchingContact{sub_body[c.sub_b], sub_body[c.sub_a], c, pairs.loads[k], rolling_ ? pairs.couples[k] : none,
+                       ra * rb / (ra + rb), ra < rb ? ra : rb});
+  }
+  for (size_t k = 0; k < wall_contacts.size(); ++k) {
+    const Contact& c = wall_contacts[k];
+    if (!c.touching) continue;
+    const double r = sub_radius[c.sub_a];
+    fn(TouchingContact{sub_body[c.sub_a], -1 - static_cast<int64_t>(c.sub_b), c, wall_contacts.loads[k],
+                       rolling_ ? wall_contacts.couples[k] : none, r, r});
+  }
+}
 
 // Effective mass of a contact between bodies of masses ma and mb; mb = 0 means a wall.
 inline double effective_mass(double ma, double mb) { return mb > 0 ? ma * mb / (ma + mb) : ma; }

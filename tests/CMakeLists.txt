@@ -19,8 +19,10 @@ add_executable(granlab_tests
   test_rolling.cpp
   test_output_safety.cpp
   test_calibrate.cpp
-  test_bad_input.cpp)
-target_link_libraries(granlab_tests PRIVATE granlab_protocols Catch2::Catch2)
+  test_bad_input.cpp
+  test_config.cpp
+  test_servo.cpp)
+target_link_libraries(granlab_tests PRIVATE granlab_app Catch2::Catch2)
 target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   GRANLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -66,7 +66,7 @@ struct WallImpact {
       if (touching) {
         touched = true;
         ++touching_steps;
-        r.peak_force = std::max(r.peak_force, world.wall_loads[0].force.z());
+        r.peak_force = std::max(r.peak_force, world.wall_contacts.loads[0].force.z());
         r.max_overlap = std::max(r.max_overlap, world.wall_contacts[0].overlap);
       } else if (touched) {
         break;

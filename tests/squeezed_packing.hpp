@@ -4,7 +4,7 @@
 
 #include "harness.hpp"
 #include "analysis/wall_stress.hpp"
-#include "protocols/specimen.hpp"
+#include "lab/loose_specimen.hpp"
 
 #include <cstdint>
 

@@ -7,7 +7,9 @@
 #include "analysis/micro_measures.hpp"
 #include "analysis/stress.hpp"
 #include "lab_fixtures.hpp"
-#include "protocols/lab.hpp"
+#include "app/config/run_config.hpp"
+#include "app/run_folder.hpp"
+#include "lab/run.hpp"
 
 #include "cli.hpp"
 
@@ -33,11 +35,8 @@ fs::path scratch(const std::string& name) { return test::scratch("analysis", nam
 
 // The small specimen of the lab tests, consolidated; `clumps`: four-sphere clumps.
 Specimen consolidated(bool clumps) {
-  Json c = small_run("");
-  if (clumps)
-    c["specimen"]["templates"]["ball"]["spheres"] = Json::parse(
-        "[[0, 0, 0, 0.5], [0.55, 0, 0, 0.45], [0.27, 0.47, 0, 0.42], [0.27, 0.16, 0.45, 0.38]]");
-  const RunDef def = read_run(c);
+  RunDef def = test::small_run_def();
+  if (clumps) def.specimen.templates = {{"ball", test::tetra4()}};
   Specimen sp = build_specimen(def);
   run_stages(def, sp, {});
   return sp;

@@ -8,8 +8,8 @@
 #include "calibrate/trace.hpp"
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
-#include "protocols/calibrate_config.hpp"
-#include "protocols/output_folder.hpp"
+#include "app/config/calibrate_config.hpp"
+#include "app/output_folder.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -178,7 +178,7 @@ TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibr
   CHECK(s.x[0] == Approx(0.4).margin(1e-3));
 }
 
-TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third; bad input spares the result",
+TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third, and bad input spares the result",
           "[calibrate][hidden]") {
   const fs::path d = scratch("calibrate", "rolling");
   for (const char* f : {"rolling.json", "rolling.csv", "rolling_programme.csv", "model.json"}) fs::copy(kData / f, d / f);

@@ -82,11 +82,11 @@ TEST_CASE("Chung & Ooi tests 1-2: elastic normal impacts match Hertz within 1 %"
       long steps = 0;
       for (long s = 0; s < 1000000; ++s) {
         w.step();
-        const Contact& c = w.contacts.at(0);
+        const Contact& c = w.pairs.records.at(0);
         if (c.touching) {
           touched = true;
           ++steps;
-          peak = std::max(peak, w.loads.at(0).force.norm());
+          peak = std::max(peak, w.pairs.loads.at(0).force.norm());
           overlap = std::max(overlap, c.overlap);
         } else if (touched) {
           break;

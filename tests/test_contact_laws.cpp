@@ -33,10 +33,10 @@ PairImpact head_on(double damping_ratio, bool tension_cutoff) {
   const double period = std::numbers::pi * std::sqrt(m_eff / m.kn);
   w.settings.dt = period / 4000;
   w.finalize();
-  double t_start = -1, t_end = -1, prev_overlap = w.contacts.at(0).overlap;
+  double t_start = -1, t_end = -1, prev_overlap = w.pairs.records.at(0).overlap;
   for (long s = 0; s < 100000 && t_end < 0; ++s) {
     w.step();
-    const Contact& c = w.contacts.at(0);
+    const Contact& c = w.pairs.records.at(0);
     // the force at step s used the positions at time (s) * dt, before this step's move
     const double t_now = (w.step_count - 1) * w.settings.dt;
     if (prev_overlap <= 0 && c.overlap > 0)

@@ -20,7 +20,7 @@ uint64_t run(int threads) {
   test::squeeze_packing(w, m, 10000);
   CHECK(w.rebuild_count > 10);  // the list was rebuilt along the way, in parallel
   size_t touching = 0;
-  for (const Contact& c : w.contacts) touching += c.touching;
+  for (const Contact& c : w.pairs) touching += c.touching;
   CHECK(touching > 500);  // a compressed, touching packing by the end
   test::StateHash h;
   h.mix_bodies(w);

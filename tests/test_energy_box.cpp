@@ -1,7 +1,7 @@
 // 500 clumps in a closed box: energy conservation and the energy balance with walls.
 #include "harness.hpp"
 #include "analysis/wall_stress.hpp"
-#include "protocols/specimen.hpp"
+#include "lab/loose_specimen.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -49,7 +49,7 @@ TEST_CASE("without damping or friction the total energy of a gas of clumps stays
   long collisions = 0;
   for (int s = 0; s < 6000; ++s) {
     w.step();
-    for (const Contact& c : w.contacts) collisions += c.touching;
+    for (const Contact& c : w.pairs) collisions += c.touching;
     for (const Contact& c : w.wall_contacts) collisions += c.touching;
     if (s % 50 == 0) worst = std::max(worst, std::abs(total_energy(w) - e0) / e0);
   }

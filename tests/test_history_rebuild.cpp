@@ -45,11 +45,11 @@ struct SlidingRow {
       w.step();
       for (const Vec3& f : w.force) force_history.push_back(f);
       for (const Vec3& f : w.torque) force_history.push_back(f);
-      for (size_t k = 0; k < w.contacts.size(); ++k) {
-        const Contact& c = w.contacts[k];
+      for (size_t k = 0; k < w.pairs.size(); ++k) {
+        const Contact& c = w.pairs[k];
         if (!c.touching) continue;
         const Vec3 n = (w.sub_position[c.sub_b] - w.sub_position[c.sub_a]).normalized();
-        const Vec3& f = w.loads[k].force;
+        const Vec3& f = w.pairs.loads[k].force;
         const double fn = f.dot(n), ft = (f - fn * n).norm();
         (ft > 0.999 * 0.3 * fn ? pair_slip : pair_stick)++;
       }
@@ -57,7 +57,7 @@ struct SlidingRow {
         const Contact& c = w.wall_contacts[k];
         if (!c.touching) continue;
         const Vec3 n = Vec3::Unit(w.walls[c.sub_b].axis) * w.walls[c.sub_b].normal_sign();
-        const Vec3& f = w.wall_loads[k].force;
+        const Vec3& f = w.wall_contacts.loads[k].force;
         const double fn = f.dot(n), ft = (f - fn * n).norm();
         (ft > 0.999 * 0.3 * fn ? wall_slip : wall_stick)++;
       }

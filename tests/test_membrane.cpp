@@ -1,4 +1,4 @@
-// The pressure membrane (protocols/membrane.hpp) and the engine's point loads: the loads
+// The pressure membrane (lab/membrane.hpp) and the engine's point loads: the loads
 // it puts on a hand-built packing, the exact response of a free body to a point load,
 // and a true triaxial run whose sigma3 faces are a membrane.
 #include "analysis/macro.hpp"
@@ -6,8 +6,8 @@
 #include "analysis/stress.hpp"
 #include "harness.hpp"
 #include "lab_fixtures.hpp"
-#include "protocols/lab.hpp"
-#include "protocols/membrane.hpp"
+#include "lab/run.hpp"
+#include "lab/membrane.hpp"
 
 #include <catch2/catch.hpp>
 #include <omp.h>
@@ -170,18 +170,16 @@ TEST_CASE("a point load accelerates a free sphere at F / m, turns it by (x - c) 
 }
 
 TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactly, b, and the Love-Weber stress", "[membrane][lab]") {
-  const char* shear = R"({"type": "shear", "path": "true_triaxial", "b": 0.5, "inertial_number": 1e-3,
-                          "axial_strain": 0.02, "sigma3_boundary": "membrane"})";
-  const RunDef def = read_run(small_run(shear));
-  REQUIRE(def.stages.back().membrane);
-  CHECK(def.stages.back().membrane_cell == 0.5);
+  ShearDef shear = test::shear_def(ShearPath::true_triaxial, 0.02, 0.5);
+  shear.sigma3_boundary = Sigma3Boundary::membrane;
+  const RunDef def = test::small_run_def(shear);
   auto run = [&](int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) {
     const int saved = omp_get_max_threads();
     omp_set_num_threads(threads);
     Specimen sp = build_specimen(def);
     RunCallbacks cb;
     cb.record = [&](const MacroRow& r) {
-      if (def.stages[r.stage].type == StageType::shear) shear_rows.push_back(r.state);
+      if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear_rows.push_back(r.state);
     };
     sum = run_stages(def, sp, cb);
     omp_set_num_threads(saved);

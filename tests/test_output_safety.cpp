@@ -1,10 +1,10 @@
-// The rule that keeps a user's files safe (protocols/output_folder.hpp): granlab replaces
+// The rule that keeps a user's files safe (app/output_folder.hpp): granlab replaces
 // or deletes only a folder it wrote itself, no name from the data reaches a shell, one
 // runner at a time writes a campaign folder, its runs die with it, and a damaged run is
 // redone. Each case failed before the fix that it guards.
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
-#include "protocols/output_folder.hpp"
+#include "app/output_folder.hpp"
 
 #include <catch2/catch.hpp>
 

@@ -36,7 +36,6 @@ TEST_CASE("the rolling spring: -Kr omega_r dt below the cap, mu_r R* Fn at it, t
   for (int k = 1; k <= 5; ++k) out = rolling_moment(p, g, fn, omega, dt, m);
   CHECK(out.moment.y() == Approx(-5 * kr * 10 * dt).epsilon(1e-12));
   CHECK(std::abs(out.moment.x()) + std::abs(out.moment.z()) == 0);
-  CHECK(out.elastic_energy == Approx(0.5 * m.squaredNorm() / kr).epsilon(1e-12));
   CHECK(out.plastic_work == 0);
 
   // past the cap: |M| = mu_r R* Fn, and the step's excess rotation is dissipated at it
@@ -119,10 +118,10 @@ TEST_CASE("a sphere rolling on a plane stops at the closed-form rate 5/7 mu_r g,
   CHECK(std::abs(s.w.energy.balance_error() - books0) < 1e-3 * lost);
   // the particle's contact moment is that of the contact force plus the couple
   const ParticleStress ps = particle_stresses(s.w);
-  const Vec3 of_force = (s.w.wall_loads[0].point - s.w.position[0]).cross(s.w.wall_loads[0].force);
+  const Vec3 of_force = (s.w.wall_contacts.loads[0].point - s.w.position[0]).cross(s.w.wall_contacts.loads[0].force);
   INFO("contact moment " << ps.moment[0].transpose() << ", of the force " << of_force.transpose());
-  CHECK((ps.moment[0] - of_force - s.w.wall_couples[0]).norm() < 1e-12 * s.w.wall_couples[0].norm());
-  CHECK(s.w.wall_couples[0].norm() == Approx(mu_r * s.radius * s.w.wall_loads[0].force.z()).epsilon(1e-9));
+  CHECK((ps.moment[0] - of_force - s.w.wall_contacts.couples[0]).norm() < 1e-12 * s.w.wall_contacts.couples[0].norm());
+  CHECK(s.w.wall_contacts.couples[0].norm() == Approx(mu_r * s.radius * s.w.wall_contacts.loads[0].force.z()).epsilon(1e-9));
 
   // a stage that sets the rolling friction to 0 (as a compaction may) frees it at once:
   // no couple is left acting, and the sphere rolls on at its speed
@@ -130,7 +129,7 @@ TEST_CASE("a sphere rolling on a plane stops at the closed-form rate 5/7 mu_r g,
   s.w.step();
   const double v_freed = s.w.velocity[0].x();
   for (int k = 0; k < 2000; ++k) s.w.step();
-  CHECK(s.w.wall_couples[0].norm() == 0);
+  CHECK(s.w.wall_contacts.couples[0].norm() == 0);
   CHECK(std::abs(s.w.velocity[0].x() - v_freed) < 1e-3 * v_freed);
 
   // the control: without rolling friction the same sphere keeps its speed
@@ -159,13 +158,13 @@ RollingPack rolling_pack(int threads, double rolling_friction) {
   RollingPack r;
   test::StateHash h;
   h.mix_bodies(w);
-  for (const Vec3& c : w.couples) h.mix(c.data(), 24);
+  for (const Vec3& c : w.pairs.couples) h.mix(c.data(), 24);
   r.hash = h.h;
   r.balance = w.energy.balance_error();
   r.work = w.energy.wall_work + w.energy.gravity_work;
   r.plastic = w.energy.friction;
   size_t turning = 0;
-  for (const Vec3& c : w.couples) turning += c.squaredNorm() > 0;
+  for (const Vec3& c : w.pairs.couples) turning += c.squaredNorm() > 0;
   CHECK(turning > 500);  // the couples act in a compressed packing
   return r;
 }

@@ -1,5 +1,5 @@
 // `granlab simulate`: scenes from JSON, bad input named by its JSON path, safe outputs.
-#include "protocols/scene.hpp"
+#include "app/config/scene.hpp"
 
 #include "cli.hpp"
 

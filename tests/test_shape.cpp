@@ -2,7 +2,7 @@
 // clumps, exact disc-union outlines, and the template library's P2 and P3 against seed
 // 004 table 1 (sphericity 93 % / 70 %, angularity 8 / 15 deg, within 2 % and 1.5 deg).
 #include "analysis/shape.hpp"
-#include "protocols/json_reader.hpp"
+#include "app/config/json_reader.hpp"
 
 #include "cli.hpp"
 

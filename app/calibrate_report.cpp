@@ -1,0 +1,133 @@
+// app/calibrate_report.cpp -- see calibrate_report.hpp.
+#include "calibrate_report.hpp"
+
+#include "gnuplot.hpp"
+#include "report.hpp"
+
+#include <cctype>
+#include <cstdio>
+#include <fstream>
+
+namespace granlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A file stem for a test: its name with anything but letters, digits, '-' and '_' as '_'.
+std::string stem_of(const std::string& name) {
+  std::string s = "test_" + name;
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
+std::string num(const Json& v, const char* f = "%.4g") {
+  if (!v.is_number()) return "-";
+  char b[48];
+  std::snprintf(b, sizeof b, f, v.get<double>());
+  return b;
+}
+
+// A test's curves as columns: eps_a (%), ratio, eps_v (%), one file per curve.
+void write_curve(const fs::path& file, const TriaxialCurve& c, StressRatio ratio, double max_strain) {
+  std::ofstream out(file);
+  out << "# eps_a_pct stress_ratio eps_v_pct (dilation positive)\n";
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c.eps_a[i] <= max_strain * 1.0001)
+      out << 100 * c.eps_a[i] << ' ' << stress_ratio(c, i, ratio) << ' ' << 100 * c.eps_v[i] << '\n';
+  if (c.size() == 0) out << "NaN NaN NaN\n";
+}
+
+void plot_test(const fs::path& plots, const std::string& name, const CalibrationCurveSet& s, StressRatio ratio,
+               double max_strain) {
+  const std::string stem = stem_of(name);
+  write_curve(plots / (stem + "_measured.dat"), s.measured, ratio, max_strain);
+  write_curve(plots / (stem + "_before.dat"), s.before, ratio, max_strain);
+  write_curve(plots / (stem + "_after.dat"), s.after, ratio, max_strain);
+  const std::string rl = ratio == StressRatio::q_over_p ? "q / p" : "sigma1 / sigma3";
+  std::ofstream gp(plots / (stem + ".gp"));
+  gp << "set terminal pngcairo size 1200,500 noenhanced\nset output " << gnuplot_quoted(stem + ".png") << "\n"
+     << "set multiplot layout 1,2 title " << gnuplot_quoted(name + (s.train ? " (train)" : " (validate)")) << "\n"
+     << "set grid\nset key bottom right\nset xlabel 'eps_a (%)'\nset ylabel " << gnuplot_quoted(rl) << "\n"
+     << "plot " << gnuplot_quoted(stem + "_measured.dat") << " using 1:2 with points pt 7 ps 0.6 lc rgb '#000000' title 'measured', "
+     << gnuplot_quoted(stem + "_before.dat") << " using 1:2 with lines lw 2 lc rgb '#d95f02' title 'declared model', "
+     << gnuplot_quoted(stem + "_after.dat") << " using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'with the traced effect'\n"
+     << "set ylabel 'eps_v (%), dilation positive'\nset key top left\n"
+     << "plot " << gnuplot_quoted(stem + "_measured.dat") << " using 1:3 with points pt 7 ps 0.6 lc rgb '#000000' title 'measured', "
+     << gnuplot_quoted(stem + "_before.dat") << " using 1:3 with lines lw 2 lc rgb '#d95f02' title 'declared model', "
+     << gnuplot_quoted(stem + "_after.dat") << " using 1:3 with lines lw 2 lc rgb '#1b9e77' title 'with the traced effect'\n"
+     << "unset multiplot\n";
+  gp.close();
+  if (!run_gnuplot(plots, stem + ".gp")) std::fprintf(stderr, "granlab calibrate: gnuplot failed on %s.gp\n", stem.c_str());
+}
+
+}  // namespace
+
+void write_calibration_report(const fs::path& dir, const Json& r, const CalibrationCurves& curves, StressRatio ratio,
+                              double max_strain, bool plots) {
+  const fs::path pd = dir / "plots";
+  fs::create_directories(pd);
+  std::ofstream h(dir / "report.html.tmp");
+  h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granlab calibration</title>\n<style>body{font-family:"
+       "sans-serif;margin:2em} table{border-collapse:collapse;margin:1em 0} td,th{border:1px solid #999;padding:3px 8px;"
+       "text-align:right} img{max-width:100%}</style></head><body>\n<h1>granlab calibration</h1>\n";
+  h << "<p>" << html_escaped(r.value("calibration_file", "")) << "</p>\n";
+  const Json& t = r["trace"];
+  h << "<h2>Verdict: " << html_escaped(t.value("verdict", "?")) << "</h2>\n<p>Residual in noise units: mean r^2 "
+    << num(t["chi2_mean"], "%.2f") << ", max |r| " << num(t["max_abs"], "%.2f") << " ("
+    << (t.value("beyond_noise", false) ? "beyond" : "within") << " the seed-to-seed noise); a refit of the declared "
+    << "parameters could take " << num(t["declared_explained"], "%.2f") << " of it.</p>\n";
+  h << "<table><tr><th>effect</th><th>explained</th><th>uncertainty</th><th>chi2 reduction</th><th>significant</th></tr>\n";
+  for (const Json& s : t["ranking"])
+    h << "<tr><td>" << html_escaped(s.value("effect", "")) << "</td><td>" << num(s["explained"], "%.3f") << "</td><td>"
+      << num(s["uncertainty"], "%.3f") << "</td><td>" << num(s["chi2_reduction"], "%.1f") << "</td><td>"
+      << (s.value("significant", false) ? "yes" : "no") << "</td></tr>\n";
+  h << "</table>\n";
+  if (t.contains("alike_to_the_top") && !t["alike_to_the_top"].empty()) {
+    h << "<p>Not told apart from the top candidate by these data (explained within twice the uncertainty of the "
+         "difference): ";
+    for (const Json& x : t["alike_to_the_top"]) h << html_escaped(x.get<std::string>()) << "; ";
+    h << "</p>\n";
+  }
+  if (!t["remaining"].empty()) {
+    h << "<p>Beyond 3 noise units: ";
+    for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";
+    h << "</p>\n";
+  }
+  h << "<h2>Stress-ratio RMS error (normalised by the measured range)</h2>\n<table><tr><th></th><th>before</th><th>after</th></tr>\n";
+  for (const char* set : {"train", "validate"})
+    h << "<tr><td>" << set << "</td><td>" << num(r["stress_ratio_rms"][set]["before"]) << "</td><td>"
+      << num(r["stress_ratio_rms"][set]["after"]) << "</td></tr>\n";
+  h << "</table>\n<h2>Fitted parameters</h2>\n<table><tr><th>declared</th><th>value</th><th>uncertainty</th></tr>\n";
+  for (const auto& [k, v] : r["declared"]["parameters"].items())
+    h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td></tr>\n";
+  h << "</table>\n";
+  if (r["after"].is_object()) {
+    h << "<table><tr><th>with " << html_escaped(r["after"].value("effect", "")) << "</th><th>value</th></tr>\n";
+    for (const auto& [k, v] : r["after"]["parameters"].items())
+      h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td></tr>\n";
+    h << "</table>\n";
+  }
+  h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";
+  for (const std::string& f : feature_names()) h << "<th>" << html_escaped(f) << "</th>";
+  h << "</tr>\n";
+  for (const auto& [test, fs_] : r["features"].items()) {
+    h << "<tr><td>" << html_escaped(test) << "</td>";
+    for (const std::string& f : feature_names())
+      h << "<td>" << num(fs_[f]["residual"]) << " (" << num(fs_[f]["in_noise_units"], "%.1f") << ")</td>";
+    h << "</tr>\n";
+  }
+  h << "</table>\n<p>In brackets: in units of the seed-to-seed noise.</p>\n<h2>Curves</h2>\n";
+  for (const auto& [name, s] : curves) {
+    if (plots) plot_test(pd, name, s, ratio, max_strain);
+    const std::string stem = stem_of(name);
+    h << "<h3>" << html_escaped(name) << (s.train ? " (train)" : " (validate)") << "</h3>\n<img src=\"plots/" << stem
+      << ".png\" alt=\"" << html_escaped(name) << "\">\n";
+  }
+  h << "</body></html>\n";
+  h.close();
+  fs::rename(dir / "report.html.tmp", dir / "report.html");
+}
+
+}  // namespace granlab

@@ -1,0 +1,224 @@
+#include "campaign.hpp"
+
+#include "run_folder.hpp"
+#include "output_folder.hpp"
+
+#include <omp.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <new>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+namespace granlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A swept key or value as it stands in a run's name: letters, digits, '.', '-' and '_'
+// stay, every other byte becomes '_' (so a name is safe in any file system and shell).
+std::string safe_label(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
+std::string value_label(const Json& v) { return safe_label(v.is_string() ? v.get<std::string>() : v.dump()); }
+
+// A run is complete when granlab wrote its folder, its files match their manifest and it
+// ran the same config. Otherwise `why` says what is wrong with a folder that is there.
+bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
+  why.clear();
+  if (!fs::exists(dir)) return false;
+  if (!written_by_granlab(dir)) {
+    why = "was not written by granlab";
+    return false;
+  }
+  why = check_manifest(dir);
+  if (!why.empty()) return false;
+  try {
+    std::ifstream in(dir / "config.json");
+    if (Json::parse(in) == config) return true;
+  } catch (...) {
+  }
+  why = "ran another config";
+  return false;
+}
+
+}  // namespace
+
+std::vector<CampaignRun> expand_campaign(const Json& campaign) {
+  if (!campaign.is_object()) throw ConfigError("", "expected a JSON object");
+  Json base = campaign;
+  std::vector<std::pair<std::string, std::vector<Json>>> axes;
+  if (campaign.contains("sweep")) {
+    const JsonNode sweep(campaign.at("sweep"), "/sweep");
+    sweep.expect_object();
+    for (auto it = sweep.json().begin(); it != sweep.json().end(); ++it) {
+      const JsonNode values(it.value(), sweep.child_path(it.key()));
+      if (values.expect_array() == 0) values.fail("expected a non-empty list of values");
+      Json::json_pointer ptr;
+      try {
+        ptr = Json::json_pointer(it.key());
+      } catch (const std::exception&) {
+        throw ConfigError(sweep.child_path(it.key()), "not a JSON pointer (e.g. /stages/3/b)");
+      }
+      if (it.key().rfind("/sweep", 0) == 0) throw ConfigError(sweep.child_path(it.key()), "cannot sweep the sweep");
+      if (!campaign.contains(ptr)) throw ConfigError(sweep.child_path(it.key()), "points to nothing in the campaign (set a default value there)");
+      axes.emplace_back(it.key(), std::vector<Json>(values.json().begin(), values.json().end()));
+    }
+    base.erase("sweep");
+  }
+  std::vector<CampaignRun> runs;
+  std::vector<size_t> index(axes.size(), 0);
+  for (;;) {
+    CampaignRun r;
+    r.config = base;
+    std::string name;
+    for (size_t a = 0; a < axes.size(); ++a) {
+      const Json& v = axes[a].second[index[a]];
+      r.config[Json::json_pointer(axes[a].first)] = v;
+      const std::string key = safe_label(axes[a].first.substr(axes[a].first.rfind('/') + 1));
+      name += (name.empty() ? "" : "_") + key + "=" + value_label(v);
+    }
+    r.name = name.empty() ? "run" : name;
+    // ".partial" and ".failed" must still fit a file system's 255-byte name
+    if (r.name.size() > 200)
+      throw ConfigError("/sweep", "the run name " + r.name.substr(0, 40) + "... is longer than 200 characters: shorten the swept keys or values");
+    try {
+      r.def = read_run(r.config);
+    } catch (const ConfigError& e) {
+      if (axes.empty()) throw;
+      throw ConfigError(e.path, e.detail + " (in run " + r.name + ")");
+    }
+    runs.push_back(std::move(r));
+    size_t a = 0;
+    for (; a < axes.size(); ++a) {
+      if (++index[a] < axes[a].second.size()) break;
+      index[a] = 0;
+    }
+    if (a == axes.size()) break;
+  }
+  std::map<std::string, int> seen;
+  for (const CampaignRun& r : runs)
+    if (seen[r.name]++) throw ConfigError("/sweep", "two runs share the name " + r.name + " (repeated values?)");
+  return runs;
+}
+
+int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
+                 const CampaignOptions& opt) {
+  open_collection_folder(dir, "campaign");
+  const FolderLock lock(dir);
+  {
+    const fs::path tmp = fs::path(dir) / "campaign.json.tmp";
+    std::ofstream(tmp) << campaign.dump(2) << '\n';
+    fs::rename(tmp, fs::path(dir) / "campaign.json");
+  }
+  std::vector<const CampaignRun*> todo;
+  for (const CampaignRun& r : runs) {
+    std::string why;
+    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
+      if (opt.log_runs) std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
+      continue;
+    }
+    if (why == "was not written by granlab")
+      throw std::runtime_error((fs::path(dir) / r.name).string() + " " + why + ": left as it is (move it away)");
+    if (!why.empty()) std::fprintf(stderr, "granlab: %s %s: run again\n", r.name.c_str(), why.c_str());
+    todo.push_back(&r);
+  }
+  const int cores = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, std::min<int>(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size())));
+  const bool single = jobs == 1;
+
+  // Runs in processes share the cores: the number of runs in progress lives in shared
+  // memory, and each run sets its OpenMP threads to cores / runs in progress at every
+  // tick of the laboratory (RunCallbacks::tick, about twice a second), so the last run
+  // takes the cores the others leave. Results do not depend on the thread count.
+  void* shared = mmap(nullptr, sizeof(std::atomic<int>), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (shared == MAP_FAILED) throw std::runtime_error("cannot share the run count between processes");
+  auto* active = new (shared) std::atomic<int>(0);
+  auto share_cores = [&] { omp_set_num_threads(std::max(1, cores / std::max(1, active->load()))); };
+
+  auto run_one = [&](const CampaignRun& r, int threads) -> int {
+    omp_set_num_threads(threads);
+    auto progress = [&](const Progress& p) {
+      char eta[32] = "?";
+      if (p.seconds_left >= 0) std::snprintf(eta, sizeof eta, "%.0f s", p.seconds_left);
+      std::fprintf(stderr, single ? "\r%s | %s | eps_a %.4f | s1/s3 %.3f | %.0f steps/s | left %s   " : "%s | %s | eps_a %.4f | s1/s3 %.3f | %.0f steps/s | left %s\n",
+                   r.name.c_str(), p.stage.c_str(), p.eps_a, p.sigma_ratio, p.steps_per_s, eta);
+    };
+    try {
+      const RunSummary s = run_to_folder(r.def, r.config, (fs::path(dir) / r.name).string(),
+                                         opt.progress ? progress : std::function<void(const Progress&)>(),
+                                         single ? std::function<void()>() : share_cores);
+      if (opt.progress && single) std::fputc('\n', stderr);
+      if (opt.log_runs) std::fprintf(stderr, "granlab: %s done: e0 %.3f, phi_max %.2f deg at eps_a %.3f, psi_max %.2f deg, I %.2g, kappa %.3g, %ld steps in %.1f s\n",
+                   r.name.c_str(), s.e0, s.phi_max_deg, s.eps_a_at_peak, s.psi_max_deg, s.inertial_number, s.kappa, s.steps, s.wall_seconds);
+      if (opt.timers) {
+        const World::Timers& t = s.phases;
+        const double other = s.wall_seconds - t.neighbours - t.forces - t.bodies;
+        const double all = std::max(s.wall_seconds, 1e-9);
+        std::fprintf(stderr, "granlab: %s time: neighbours %.1f s (%.0f %%), forces %.1f s (%.0f %%), gather + integration %.1f s (%.0f %%), servo, records and frames %.1f s (%.0f %%)\n",
+                     r.name.c_str(), t.neighbours, 100 * t.neighbours / all, t.forces, 100 * t.forces / all, t.bodies,
+                     100 * t.bodies / all, other, 100 * other / all);
+      }
+      return 0;
+    } catch (const InstabilityError& e) {
+      std::fprintf(stderr, "\ngranlab: %s went unstable: %s\n", r.name.c_str(), e.what());
+      return 3;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "\ngranlab: %s failed: %s\n", r.name.c_str(), e.what());
+      return 1;
+    }
+  };
+
+  int status = 0;
+  if (single) {
+    for (const CampaignRun* r : todo) status = std::max(status, run_one(*r, cores));
+    munmap(shared, sizeof(std::atomic<int>));
+    return status;
+  }
+  // one process per run, `jobs` at a time, the cores shared between them
+  size_t next = 0;
+  int running = 0;
+  std::fflush(nullptr);
+  const pid_t runner = getpid();
+  while (next < todo.size() || running > 0) {
+    while (running < jobs && next < todo.size()) {
+      const CampaignRun* r = todo[next++];
+      active->fetch_add(1);
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error("cannot start a process for " + r->name);
+      if (pid == 0) {
+        // a run dies with its runner, however the runner ends
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != runner) _exit(1);
+        const int rc = run_one(*r, std::max(1, cores / jobs));
+        std::fflush(nullptr);
+        _exit(rc);
+      }
+      ++running;
+    }
+    int wstatus = 0;
+    if (wait(&wstatus) > 0) {
+      --running;
+      active->fetch_sub(1);
+      const int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 1;
+      status = std::max(status, rc);
+    }
+  }
+  munmap(shared, sizeof(std::atomic<int>));
+  return status;
+}
+
+}  // namespace granlab

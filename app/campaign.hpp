@@ -1,0 +1,43 @@
+// app/campaign.hpp -- a campaign: one run config plus an optional sweep.
+//
+//   "sweep": { "/stages/3/b": [0, 0.25, 0.5], "/specimen/seed": [1, 2] }
+// Each key is a JSON pointer into the campaign; the runs are the cartesian product of
+// the value lists, in key order, each named by its values ("b=0.25_seed=2"; "run" with
+// no sweep). `granlab run` writes DIR/NAME/ per run and DIR/campaign.json, skips runs
+// whose DIR/NAME/summary.json exists with an unchanged config.json, and runs the rest in
+// parallel processes (one per core, the cores shared by OpenMP when fewer runs remain).
+#pragma once
+
+#include "config/json_reader.hpp"
+#include "config/run_config.hpp"
+
+#include <string>
+#include <vector>
+
+namespace granlab {
+
+struct CampaignRun {
+  std::string name;
+  Json config;  // the run's full config (sweep removed, values set)
+  RunDef def;
+};
+
+// Expands and validates every run; ConfigError (naming the path in the campaign, or the
+// swept pointer) on bad input.
+std::vector<CampaignRun> expand_campaign(const Json& campaign);
+
+struct CampaignOptions {
+  int jobs = 0;            // parallel runs; 0: one per core
+  int threads = 0;         // cores the campaign uses in all (threads x runs); 0: all
+  bool progress = false;   // progress lines on stderr
+  bool force = false;      // rerun complete runs too
+  bool timers = false;     // print each run's time per phase of the step
+  bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
+};
+
+// Runs the campaign; returns 0 when all runs completed (or were complete), 3 when a run
+// went unstable, 1 when one failed otherwise.
+int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
+                 const CampaignOptions& opt);
+
+}  // namespace granlab

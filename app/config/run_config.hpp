@@ -1,0 +1,65 @@
+// app/config/run_config.hpp -- one laboratory run (a specimen and its stages), read from
+// the campaign JSON into lab/defs.hpp and validated once. Every key is optional unless
+// marked required; an omitted key takes the struct's default (written in lab/defs.hpp),
+// which this comment repeats.
+//
+// {
+//   "material":      { linear or hertz_mindlin material, see app/config/scene.hpp },
+//   "wall_material": { ... } (default: the material with its friction),
+//   "global_damping": {"model": "local" | "viscous" | "none", "coefficient": 0.2 (local;
+//                      viscous: required, 1/s)},
+//   "time_step":     {"fraction": 0.33} | seconds | {"seconds": dt, "above_critical": true},
+//   "specimen": {
+//     "particles": N,
+//     "templates": { NAME: {"spheres": [[x, y, z, r], ...]} },  // shapes; any size
+//     "mix": [ {"template": NAME, "fraction": f}, ... ],        // number fractions (sum 1)
+//     "grading": [[d, percent_finer], ...],  // d: equivalent-volume diameter of a clump (m);
+//                                            // sizes increasing, percent 0 -> 100, monotone
+//     "spacing": 1.05,                       // loose box: lattice spacing / largest bounding diameter
+//     "aspect": [1, 1, 1],                   // side ratios X1 : X2 : X3 of the box (a cube;
+//                                            // [2, 1, 1]: a prism twice as tall as wide)
+//     "seed": 1 },
+//   "stages": [ stage, ... ],
+//   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 30,
+//             "gain": "springs_and_dashpots" | "springs",
+//             "feed_forward": true},   // lab/servo.hpp (also in consolidation)
+//   "output": {"record_every": steps (200; while shearing a record's wall stresses are
+//              their means over these steps), "frames": number of frames over shearing (20)}
+// }
+// Stages:
+//   {"type": "prepare", "void_ratio": e0, "stress": p0, "tolerance": 0.01 (in e),
+//    "friction": [lo, hi] (compaction friction range; [0, the material's]), "trials": 8,
+//    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection on the compaction
+//    friction, each trial a compaction and consolidation of a copy of the loose specimen;
+//    summary.json reports the e0 reached and the friction used; "rolling_friction" as in
+//    compaction
+//   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
+//    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional),
+//    "rolling_friction": mu_r during compaction (the material's; it applies where the
+//    material has rolling resistance, engine/material.hpp)}
+//   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
+//   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
+//    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
+//   {"type": "shear", "path": "true_triaxial" (with "b") | "triaxial_compression" |
+//    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
+//    bool) | "lateral_stress" (with "sigma2", "sigma3"),
+//    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N,
+//    "sigma3_boundary": "walls" | "membrane", "membrane_cell": 0.5 (d50)}
+// The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given:
+// with its two rigid walls under the servo ("walls", the default), or as a cell pressure
+// on a flexible membrane that replaces them ("membrane", lab/membrane.hpp, with
+// cells of membrane_cell d50), as in Lade's cubical apparatus; not at constant volume.
+#pragma once
+
+#pragma once
+
+#include "../../lab/defs.hpp"
+#include "json_reader.hpp"
+
+namespace granlab {
+
+// Reads and validates one run (a campaign with its sweep applied). ConfigError on any
+// bad value, with its JSON path.
+RunDef read_run(const Json& json);
+
+}  // namespace granlab

@@ -1,0 +1,216 @@
+// granlab -- the command line of the virtual soil laboratory.
+//   granlab run CAMPAIGN.json -o DIR      run a campaign of laboratory tests
+//   granlab simulate SCENE.json -o DIR    run a DEM scene (engine verification cases)
+//   granlab shape TEMPLATE.json           sphericity and angularity of a clump template
+//   granlab shape --sphericity S --angularity A   search a four-sphere clump for them
+//   granlab band SOURCE -o DIR            the shear band of a run (results.h5) or a CSV
+//   granlab report DIR                    curves, bands and one table for a campaign
+//   granlab calibrate CALIBRATION.json -o DIR   fit, residual, traced effect, error before and after
+// Exit status: 0 done, 2 bad input (the message names the JSON path, the file and line,
+// or the option), 3 the run went unstable (the message says what was seen), 1 anything else.
+#include "campaign.hpp"
+#include "band_tool.hpp"
+#include "config/calibrate_config.hpp"
+#include "calibrate_tool.hpp"
+#include "config/scene.hpp"
+#include "../calibrate/measured.hpp"
+#include "config/json_reader.hpp"
+#include "output_folder.hpp"
+#include "report.hpp"
+#include "shape_tool.hpp"
+#include "simulate.hpp"
+
+#include "../engine/world.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+int main(int argc, char** argv) {
+  CLI::App app{"granlab " GRANLAB_VERSION
+               " -- a multi-sphere DEM engine and virtual soil laboratory"};
+  app.require_subcommand(1);
+
+  std::string scene, out_dir;
+  CLI::App* sim = app.add_subcommand("simulate", "Run a DEM scene from JSON and record bodies, walls and energy as CSV");
+  sim->add_option("scene", scene, "Scene file (JSON; format in app/config/scene.hpp and README)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sim->add_option("-o,--output", out_dir, "Output folder (replaced only when the run completes)")->required();
+
+  std::string campaign_file, campaign_dir;
+  int jobs = 0, threads = 0;
+  bool force = false, quiet = false;
+  CLI::App* run = app.add_subcommand("run", "Run a campaign of laboratory tests (specimen, stages, sweep) from JSON");
+  run->add_option("campaign", campaign_file, "Campaign file (JSON; format in app/config/run_config.hpp, examples/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run->add_option("-o,--output", campaign_dir, "Output folder: one sub-folder per run")->required();
+  run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
+  run->add_option("-t,--threads", threads, "Cores to use in all, shared by the runs in progress (default: all)")
+      ->check(CLI::PositiveNumber);
+  run->add_flag("--force", force, "Rerun runs that are already complete");
+  run->add_flag("-q,--quiet", quiet, "No progress lines");
+  bool timers = false, check_only = false;
+  const char* check_help = "Read and validate the input and the output folder, say what would run, write nothing";
+  run->add_flag("--check", check_only, check_help);
+  sim->add_flag("--check", check_only, check_help);
+  run->add_flag("--timers", timers, "Print where each run's time went (phases of the step; also in summary.json)");
+
+  std::string shape_file;
+  double target_sphericity = -1, target_angularity = -1;
+  CLI::App* shape = app.add_subcommand(
+      "shape", "Print a clump template's sphericity and angularity (JSON), or search a four-sphere clump for given ones");
+  shape->add_option("template", shape_file, "Template file {\"spheres\": [[x, y, z, r], ...]}")->check(CLI::ExistingFile);
+  CLI::Option* want_psi = shape->add_option("--sphericity", target_sphericity, "Search: target Krumbein sphericity (0-1]");
+  CLI::Option* want_ai = shape->add_option("--angularity", target_angularity, "Search: target angularity, degrees");
+  want_psi->needs(want_ai);
+  want_ai->needs(want_psi);
+
+  std::string band_source, band_dir;
+  granlab::BandToolOptions band_opt;
+  CLI::App* band = app.add_subcommand(
+      "band", "Detect the shear band in a particle rotation field: band.json, rotation maps, inside/outside statistics");
+  band->add_option("source", band_source,
+                   "A run folder, its results.h5, or a CSV with columns x, y, z, rx, ry, rz, d (initial centroid, "
+                   "accumulated rotation vector, diameter)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  band->add_option("-o,--output", band_dir, "Output folder")->required();
+  band->add_option("--frame", band_opt.frame, "results.h5 frame (default: the last)");
+  band->add_option("--since", band_opt.since, "results.h5: analyse the increment from this earlier frame");
+  band->add_option("--phi", band_opt.phi_deg, "Peak friction angle, deg, for the theory angles (default: summary.json)");
+  band->add_option("--psi", band_opt.psi_deg, "Peak dilatancy angle, deg (default: summary.json)");
+  bool no_plots = false;
+  band->add_flag("--no-plots", no_plots, "Skip the gnuplot pictures");
+  bool plain_search = false;
+  band->add_flag("--keep-height-profile", plain_search,
+                 "Search the rotation ranks as they are, without removing their mean at each height (the detector before session 8)");
+
+  std::string report_dir;
+  granlab::ReportOptions report_opt;
+  bool report_no_plots = false;
+  CLI::App* report = app.add_subcommand(
+      "report", "Write DIR/report.html and report.md: curves of every run, each run's band, one table row per run");
+  report->add_option("dir", report_dir, "A campaign folder (granlab run -o DIR) or one run's folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  report->add_flag("--redo-bands", report_opt.redo_bands, "Redo the band analysis of every run");
+  report->add_option("--since", report_opt.band_since, "Band analysis of the increment from this frame");
+  report->add_flag("--no-plots", report_no_plots, "Skip the gnuplot pictures");
+
+  std::string calibration_file, calibration_dir;
+  granlab::CalibrateOptions cal_opt;
+  bool cal_no_plots = false;
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Fit the declared model to measured curves, trace the residual to an effect, refit, report the error before and after");
+  calibrate->add_option("calibration", calibration_file, "Calibration file (JSON; format in app/config/calibrate_config.hpp, examples/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  calibrate->add_option("-o,--output", calibration_dir, "Output folder: calibration.json, report.html, plots/, runs/ (the cache)")->required();
+  calibrate->add_option("-j,--jobs", cal_opt.jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
+  calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all)")->check(CLI::PositiveNumber);
+  calibrate->add_flag("--no-plots", cal_no_plots, "Skip the gnuplot pictures");
+  calibrate->add_flag("--check", check_only, check_help);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a missing file or a bad option is bad input: 2
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    if (calibrate->parsed()) {
+      granlab::check_output_folder(calibration_dir, {calibration_file});
+      if (check_only) {
+        const granlab::CalibrationDef d = granlab::read_calibration(calibration_file);
+        std::fprintf(stderr, "granlab calibrate: %zu train and %zu validate test(s), %zu declared parameter(s), %zu candidate effect(s): valid\n",
+                     d.train.size(), d.validate.size(), d.declared.size(), d.effects.size());
+        return 0;
+      }
+      cal_opt.plots = !cal_no_plots;
+      return granlab::run_calibration(calibration_file, calibration_dir, cal_opt);
+    }
+    if (run->parsed()) {
+      granlab::check_output_folder(campaign_dir, {campaign_file});
+      const granlab::Json campaign = granlab::read_json_file(campaign_file);
+      const auto runs = granlab::expand_campaign(campaign);
+      if (check_only) {
+        std::fprintf(stderr, "granlab run: %zu run(s), valid:", runs.size());
+        for (const auto& r : runs) std::fprintf(stderr, " %s", r.name.c_str());
+        std::fputc('\n', stderr);
+        return 0;
+      }
+      granlab::CampaignOptions opt;
+      opt.jobs = jobs;
+      opt.threads = threads;
+      opt.force = force;
+      opt.timers = timers;
+      opt.progress = !quiet && isatty(STDERR_FILENO);
+      return granlab::run_campaign(runs, campaign, campaign_dir, opt);
+    }
+    if (shape->parsed()) {
+      if (shape_file.empty() == want_psi->empty())
+        throw granlab::ConfigError("granlab shape", "give either a template file or --sphericity and --angularity");
+      const granlab::Json report = shape_file.empty()
+                                       ? granlab::shape_search_report(target_sphericity, target_angularity)
+                                       : granlab::shape_report_for_file(shape_file);
+      std::cout << report.dump(2) << '\n';
+    }
+    if (band->parsed()) {
+      granlab::check_output_folder(band_dir, {band_source});
+      band_opt.plots = !no_plots;
+      band_opt.height_profile_removed = !plain_search;
+      const granlab::Json j = granlab::run_band_analysis(band_source, band_dir, band_opt);
+      const granlab::Json& b = j["band"];
+      const granlab::Json& x13 = j["views"]["X1-X3"];
+      if (b.is_null() && x13["status"] == "weak")
+        std::fprintf(stderr, "granlab band: no band at the confidence bar; a weak band in X1-X3 at %.1f deg (confidence %.3f, z %.0f) -> %s\n",
+                     x13["inclination_deg"].get<double>(), x13["confidence"].get<double>(), x13["z"].get<double>(),
+                     band_dir.c_str());
+      else if (b.is_null())
+        std::fprintf(stderr, "granlab band: no band found (pattern %s) -> %s\n", j["pattern"].get<std::string>().c_str(),
+                     band_dir.c_str());
+      else
+        std::fprintf(stderr, "granlab band: %s band at %.1f deg, %.1f d50 thick, confidence %.2f, pattern %s -> %s\n",
+                     b["from"].get<std::string>().c_str(), b["inclination_deg"].get<double>(),
+                     b["thickness_d50"].get<double>(), b["confidence"].get<double>(),
+                     j["pattern"].get<std::string>().c_str(), band_dir.c_str());
+    }
+    if (report->parsed()) {
+      report_opt.plots = !report_no_plots;
+      const int n = granlab::write_report(report_dir, report_opt);
+      std::fprintf(stderr, "granlab report: %d run(s) -> %s/report.html\n", n, report_dir.c_str());
+    }
+    if (sim->parsed()) {
+      granlab::check_output_folder(out_dir, {scene});
+      if (check_only) {
+        granlab::SceneRun sr;
+        const auto w = granlab::build_scene(granlab::read_json_file(scene), sr);
+        std::fprintf(stderr, "granlab simulate: %d bodies, %d sub-spheres, %ld steps of %.6g s: valid\n", w->body_count(),
+                     w->sub_count(), sr.steps, w->settings.dt);
+        return 0;
+      }
+      const granlab::SimulateReport r = granlab::simulate_scene(scene, out_dir);
+      std::fprintf(stderr, "granlab simulate: %ld bodies, %ld sub-spheres, %ld steps of %.6g s in %.2f s -> %s\n",
+                   r.bodies, r.sub_spheres, r.steps, r.dt, r.wall_seconds, out_dir.c_str());
+    }
+  } catch (const granlab::ConfigError& e) {
+    std::cerr << "granlab: bad input: " << (e.path.empty() ? std::string("/") : "") << e.what() << '\n';
+    return 2;
+  } catch (const granlab::DataError& e) {
+    std::cerr << "granlab: bad data: " << e.what() << '\n';
+    return 2;
+  } catch (const granlab::InstabilityError& e) {
+    std::cerr << "granlab: the run went unstable: " << e.what() << '\n';
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "granlab: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,165 @@
+// engine/contacts.cpp -- the force phase: the contact law on every candidate record,
+// sub-sphere pairs and sub-spheres on walls alike (one kernel, two geometries), and the
+// walls' forces, work and contact counts.
+#include "world.hpp"
+
+#include "parallel.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granlab {
+
+namespace {
+
+// A candidate apart: no force, no history (its spring and couple are dropped), its gap kept.
+inline void separate(Contact& c, ContactLoad& load, Vec3* couple, double overlap) {
+  c.touching = 0;
+  c.spring = Vec3::Zero();
+  c.overlap = overlap;
+  load.force = Vec3::Zero();
+  load.friction_work = load.damping_work = 0;
+  if (couple) *couple = Vec3::Zero();
+}
+
+// A candidate touching, in the geometry g (load.point set): the contact law's force,
+// spring and dissipation, and with a couple its rolling spring under the relative
+// angular velocity rel_omega (of the side the force acts on, less the other's).
+inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
+                           const ContactGeometry& g, const Vec3& rel_omega, double dt) {
+  const ContactOutput out = contact_force(params, g, dt, c.spring);
+  c.touching = 1;
+  c.overlap = g.overlap;
+  load.force = out.force;
+  double plastic = out.friction_work;
+  if (couple) plastic += rolling_moment(params, g, out.fn, rel_omega, dt, *couple).plastic_work;
+  load.friction_work = static_cast<float>(plastic);
+  load.damping_work = static_cast<float>(out.damping_work);
+  return out;
+}
+
+// A block's sums on one wall.
+struct WallSum {
+  Vec3 force = Vec3::Zero();  // on the wall
+  double work = 0;            // J, by the wall on the particles this step
+  double fn = 0;              // N, sum of the normal force magnitudes
+  double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
+  int touching = 0;
+};
+
+}  // namespace
+
+void World::compute_contact_forces() {
+  const double dt = settings.dt;
+  const size_t np = pairs.size();
+  double worst = 0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+  for (size_t k = 0; k < np; ++k) {
+    Contact& c = pairs[k];
+    ContactLoad& load = pairs.loads[k];
+    Vec3* couple = rolling_ ? &pairs.couples[k] : nullptr;
+    const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
+    const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+    const double dist2 = d.squaredNorm();
+    const double sum = ra + rb;
+    if (dist2 >= sum * sum) {
+      separate(c, load, couple, sum - std::sqrt(dist2));
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    ContactGeometry g;
+    g.normal = d / dist;
+    g.overlap = sum - dist;
+    load.point = sub_position[c.sub_a] + g.normal * (ra - 0.5 * g.overlap);
+    const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+    const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
+    const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
+    g.rel_velocity = vb - va;
+    g.eff_mass = effective_mass(mass[ba], mass[bb]);
+    g.eff_radius = ra * rb / sum;
+    touch(c, load, couple, pair_params[c.params], g, ang_velocity[bb] - ang_velocity[ba], dt);
+    worst = std::max(worst, g.overlap / std::min(ra, rb));
+  }
+  max_overlap_ratio_seen_ = std::max(worst, wall_contact_forces());
+}
+
+// Wall contacts in blocks: each block also sums its forces on the walls, their work
+// and their touching contacts, while the records are in its core's cache; the block
+// sums are added in block order (deterministic; a serial pass over the records after
+// the parallel loop read half of them from the other core's cache). Returns the worst
+// overlap ratio.
+double World::wall_contact_forces() {
+  const double dt = settings.dt;
+  const size_t nw = wall_contacts.size();
+  const size_t n_walls = walls.size();
+  // scratch of the calling thread, kept between steps: no allocation in the step once
+  // sized (bound to references, which the parallel blocks share; a thread_local named
+  // inside them would be each worker's own)
+  thread_local std::vector<WallSum> wall_part_scratch;
+  thread_local std::vector<double> wall_worst_scratch;
+  std::vector<WallSum>& wall_part = wall_part_scratch;
+  std::vector<double>& wall_worst = wall_worst_scratch;
+  const size_t wall_blocks = (nw + kReductionBlock - 1) / kReductionBlock;
+  wall_part.assign(wall_blocks * n_walls, WallSum{});
+  wall_worst.assign(wall_blocks, 0.0);
+  for_blocks(nw, [&](size_t begin, size_t end, size_t block) {
+    WallSum* sums = &wall_part[block * n_walls];
+    double block_worst = 0;
+    for (size_t k = begin; k < end; ++k) {
+      Contact& c = wall_contacts[k];
+      ContactLoad& load = wall_contacts.loads[k];
+      Vec3* couple = rolling_ ? &wall_contacts.couples[k] : nullptr;
+      const Wall& w = walls[c.sub_b];
+      const double r = sub_radius[c.sub_a];
+      const Vec3& p = sub_position[c.sub_a];
+      const double dist = (p[w.axis] - w.position) * w.normal_sign();
+      if (dist >= r) {
+        separate(c, load, couple, r - dist);
+        continue;
+      }
+      ContactGeometry g;
+      g.normal = Vec3::Zero();
+      g.normal[w.axis] = w.normal_sign();  // from the wall into the sub-sphere
+      g.overlap = r - dist;
+      load.point = p - g.normal * (r - 0.5 * g.overlap);
+      const uint32_t b = sub_body[c.sub_a];
+      Vec3 vw = Vec3::Zero();
+      vw[w.axis] = w.velocity;
+      g.rel_velocity = velocity[b] + ang_velocity[b].cross(load.point - position[b]) - vw;
+      g.eff_mass = mass[b];
+      g.eff_radius = r;
+      // walls do not turn
+      const ContactOutput out = touch(c, load, couple, pair_params[c.params], g, ang_velocity[b], dt);
+      block_worst = std::max(block_worst, g.overlap / r);
+      WallSum& ws = sums[c.sub_b];
+      ws.force -= out.force;
+      ws.work += out.force[w.axis] * w.velocity * dt;
+      ws.fn += out.fn;
+      ws.fn_velocity += out.fn * velocity[b][w.axis];
+      ++ws.touching;
+    }
+    wall_worst[block] = block_worst;
+  });
+  double worst = 0;
+  for (double x : wall_worst) worst = std::max(worst, x);
+
+  std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
+  std::fill(wall_contact_count.begin(), wall_contact_count.end(), 0);
+  thread_local std::vector<WallSum> wall_total_scratch;
+  std::vector<WallSum>& wall_total = wall_total_scratch;
+  wall_total.assign(n_walls, WallSum{});
+  for (size_t block = 0; block < wall_worst.size(); ++block)
+    for (size_t i = 0; i < n_walls; ++i) {
+      const WallSum& ws = wall_part[block * n_walls + i];
+      wall_force[i] += ws.force;
+      energy.wall_work += ws.work;
+      wall_contact_count[i] += ws.touching;
+      wall_total[i].fn += ws.fn;
+      wall_total[i].fn_velocity += ws.fn_velocity;
+    }
+  for (size_t i = 0; i < n_walls; ++i)
+    wall_contact_velocity[i] = wall_total[i].fn > 0 ? wall_total[i].fn_velocity / wall_total[i].fn : 0.0;
+  return worst;
+}
+
+}  // namespace granlab

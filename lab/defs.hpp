@@ -1,0 +1,177 @@
+// lab/defs.hpp -- one laboratory run as plain C++: the specimen, its stages and the
+// controls. Every default is written here, once, in the structs; the JSON reader
+// (app/config/run_config.hpp) falls back to these and to nothing else, so a RunDef built
+// in code is the run a config with the same keys omitted describes.
+//
+// A run: build the loose specimen (SpecimenDef), then each stage in turn. The stages:
+//   PrepareDef       reach a void ratio e0 at a stress by bisection on the compaction friction
+//   CompactionDef    walls in at a strain rate until the mean wall stress reaches a target
+//   RelaxationDef    walls still until the unbalanced force index falls below a threshold
+//   ConsolidationDef servo on all six walls until each holds the stress
+//   ShearDef         axial strain at a rate along a stress path (lab/shear.hpp)
+#pragma once
+
+#include "../engine/world.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace granlab {
+
+struct TemplateShare {
+  std::string name;
+  double fraction = 1;  // number fraction
+  bool operator==(const TemplateShare&) const = default;
+};
+
+struct SpecimenDef {
+  int particles = 0;
+  std::vector<std::pair<std::string, ClumpTemplate>> templates;  // shape (unit of its own)
+  std::vector<TemplateShare> mix;                  // empty: all of the one template
+  std::vector<std::pair<double, double>> grading;  // (d m, percent finer by mass)
+  double spacing = 1.05;       // loose lattice spacing / largest bounding diameter
+  Vec3 aspect = Vec3::Ones();  // side ratios X1 : X2 : X3
+  uint64_t seed = 1;
+  bool operator==(const SpecimenDef&) const = default;
+};
+
+// How fast a stage strains the specimen: a strain rate, or (when it is 0) the rate that
+// keeps the inertial number I = rate d50 sqrt(rho / p) at the stage's stress.
+struct RateDef {
+  double strain_rate = 0;         // 1/s
+  double inertial_number = 1e-3;  // used when strain_rate is 0
+  bool operator==(const RateDef&) const = default;
+};
+
+inline constexpr long kStageMaxSteps = 2000000;
+
+struct PrepareDef {
+  double void_ratio = 0;  // target e0 (required)
+  double stress = 0;      // Pa (required)
+  double tolerance = 0.01;  // in e
+  // compaction friction range of the bisection; empty: [0, the material's friction]
+  std::optional<std::pair<double, double>> friction;
+  int trials = 8;
+  std::optional<double> rolling_friction;  // mu_r meanwhile (the material's)
+  RateDef rate;
+  long max_steps = kStageMaxSteps;
+  bool operator==(const PrepareDef&) const = default;
+};
+
+struct CompactionDef {
+  double stress = 0;  // Pa (required)
+  RateDef rate;
+  std::optional<double> friction;          // interparticle friction meanwhile (the material's)
+  std::optional<double> rolling_friction;  // mu_r meanwhile (the material's, where it has one)
+  std::optional<std::pair<double, double>> void_ratio;  // the e reached must lie within
+  long max_steps = kStageMaxSteps;
+  bool operator==(const CompactionDef&) const = default;
+};
+
+struct RelaxationDef {
+  double max_unbalanced = 0.01;
+  long max_steps = kStageMaxSteps;
+  bool operator==(const RelaxationDef&) const = default;
+};
+
+struct ConsolidationDef {
+  double stress = 0;       // Pa (required)
+  double tolerance = 0.005;  // |sigma_i / stress - 1| on every axis
+  double max_unbalanced = 0.01;
+  double alpha = 0.2;      // its servo: proportional factor (no overshoot on a step)
+  double beta = 0;         // integral factor
+  long max_steps = kStageMaxSteps;
+  bool operator==(const ConsolidationDef&) const = default;
+};
+
+// triaxial_compression and triaxial_extension are the true triaxial path at b = 0 and 1.
+enum class ShearPath { true_triaxial, triaxial_compression, triaxial_extension, plane_strain, constant_volume,
+                       lateral_stress };
+enum class Sigma3Boundary { walls, membrane };
+
+struct ShearDef {
+  ShearPath path = ShearPath::true_triaxial;
+  double b = 0;               // true_triaxial
+  bool plane_strain = false;  // constant_volume with eps2 = 0
+  std::optional<double> sigma2;  // lateral_stress (required there)
+  std::optional<double> sigma3;  // Pa; empty: the last consolidation's stress
+  RateDef rate;
+  double axial_strain = 0.2;
+  long max_steps = kStageMaxSteps;  // reaching it ends the shearing normally
+  Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
+  double membrane_cell = 0.5;  // d50, the membrane's cell size
+
+  // b held by the servo on the true triaxial paths
+  double b_target() const {
+    return path == ShearPath::triaxial_compression ? 0.0 : path == ShearPath::triaxial_extension ? 1.0 : b;
+  }
+  bool true_triaxial() const {
+    return path == ShearPath::true_triaxial || path == ShearPath::triaxial_compression ||
+           path == ShearPath::triaxial_extension;
+  }
+  bool operator==(const ShearDef&) const = default;
+};
+
+using StageDef = std::variant<PrepareDef, CompactionDef, RelaxationDef, ConsolidationDef, ShearDef>;
+
+// The path's name as the config spells it ("true_triaxial", ...).
+const char* shear_path_name(ShearPath p);
+// "compaction", "shear true_triaxial b=0.5", ...: the stage column of macro.csv.
+std::string stage_label(const StageDef& s);
+
+// Servo of the stress-controlled walls while shearing (lab/servo.hpp); the consolidation
+// stage has its own, gentler gains.
+struct ServoDef {
+  double alpha = 0.8;  // proportional relaxation factor (lab/servo.hpp; stable below 1)
+  double beta = 0.1;   // integral factor per step
+  // lateral wall speed cap, in axial wall speeds (shearing); at 10 the walls, following
+  // the grains, met the cap in the deepest stick-slip collapse of a b = 1 run (sigma3
+  // 13 % low for a record); at 30 and 100 that run never reached it
+  double speed_factor = 30;
+  bool dashpot_in_gain = true;  // false: PFC's gain (lab/servo.hpp)
+  bool feed_forward = true;     // walls move with the grains they touch (lab/servo.hpp)
+  bool operator==(const ServoDef&) const = default;
+};
+
+struct OutputDef {
+  long record_every = 200;  // steps; while shearing a record's wall stresses are their means over these
+  int frames = 20;          // frames over the shearing
+  bool operator==(const OutputDef&) const = default;
+};
+
+// The time step: `seconds` when positive, else `fraction` of the critical step.
+struct TimeStepDef {
+  double fraction = 0.33;
+  double seconds = 0;
+  bool above_critical = false;  // a fixed step above the critical one is run, not refused
+  // The step for a world whose critical step is `critical`; throws std::invalid_argument
+  // for a fixed step above it unless above_critical.
+  double resolve(double critical) const;
+  bool operator==(const TimeStepDef&) const = default;
+};
+
+struct DampingDef {
+  GlobalDamping model = GlobalDamping::local;
+  double coefficient = 0.2;  // local: alpha in [0, 1); viscous: 1/s
+  bool operator==(const DampingDef&) const = default;
+};
+
+struct RunDef {
+  Material material;
+  std::optional<Material> wall_material;  // empty: the material's, named "wall"
+  DampingDef damping;
+  TimeStepDef time_step;
+  SpecimenDef specimen;
+  std::vector<StageDef> stages;
+  ServoDef servo;
+  OutputDef output;
+
+  Material walls() const;
+  bool operator==(const RunDef&) const = default;
+};
+
+}  // namespace granlab

@@ -1,0 +1,71 @@
+// lab/run.hpp -- the laboratory: one run of a specimen through its stages, from C++.
+//
+//   const RunDef def = ...;                 // lab/defs.hpp
+//   Specimen sp = build_specimen(def);      // lab/specimen.hpp
+//   RunSummary s = run_stages(def, sp, callbacks);
+//
+// Each stage reads as: while (!done) { control the walls; world.step(); record; }
+// (lab/stages.hpp, lab/shear.hpp). Every stage writes macro records (analysis/macro.hpp);
+// the shear stage also writes frames.
+#pragma once
+
+#include "../analysis/macro.hpp"
+#include "defs.hpp"
+#include "specimen.hpp"
+
+#include <functional>
+#include <string>
+
+namespace granlab {
+
+struct MacroRow {
+  int stage;
+  MacroState state;
+};
+
+struct RunSummary {
+  double e0 = 0;              // void ratio at the start of shearing
+  double phi_max_deg = 0;     // max mobilised friction angle, asin(max sin_phi)
+  double eps_a_at_peak = 0;
+  double psi_max_deg = 0;     // max dilatancy angle, sin psi = D / (2 + D), D = d eps_v / d eps_1
+  double final_void_ratio = 0;
+  long steps = 0;
+  double wall_seconds = 0;
+  double inertial_number = 0;  // mean over shearing
+  double kappa = 0;            // Kn / (p d50) at the shearing confinement
+  double mean_b = 0;           // measured, eps_a > 0.5 %
+  // servo errors once eps_a > 0.5 %: of the records (each the mean wall stress over the
+  // steps since the record before it), and the worst single step
+  double max_sigma3_error = 0; // |sigma3 / target - 1|
+  double max_b_error = 0;      // |b - b_target| (true triaxial)
+  double max_sigma3_error_step = 0;
+  double max_b_error_step = 0;
+  bool servo_sigma3 = false;   // a servo held sigma3 while shearing (summary.json: null if not)
+  bool servo_b = false;        // a servo held b (true triaxial; summary.json: null if not)
+  double d50 = 0;
+  double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
+  double compaction_friction = 0;  // the compaction friction that reached it
+  World::Timers phases;            // s, the step's phases over the whole run (World::timers)
+};
+
+struct Progress {
+  std::string stage;
+  double eps_a = 0, sigma_ratio = 0, steps_per_s = 0, seconds_left = -1;
+  long step = 0;
+};
+
+struct RunCallbacks {
+  std::function<void(const MacroRow&)> record;
+  std::function<void(const World&)> frame;
+  std::function<void(const World&)> shear_start;  // the state shearing starts from
+  std::function<void(const Progress&)> progress;
+  // Called between steps about twice a second: where a run may change its OpenMP thread
+  // count (results do not depend on it).
+  std::function<void()> tick;
+};
+
+// Runs every stage, records macro rows and frames through the callbacks, returns the
+// summary. Throws InstabilityError or std::runtime_error (a stage that cannot finish).
+RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb);
+
+}  // namespace granlab

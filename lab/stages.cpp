@@ -1,0 +1,209 @@
+// lab/stages.cpp -- the stages before shearing: prepare, compaction, relaxation,
+// consolidation (lab/defs.hpp says what each does).
+#include "stages.hpp"
+
+#include "../analysis/micro_measures.hpp"
+#include "servo.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace granlab {
+
+namespace {
+
+using StepHook = std::function<void(long)>;
+
+// Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle
+// friction set to `friction` and the rolling friction to `rolling` meanwhile (restored
+// after). False if the budget ran out.
+bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
+                std::optional<double> rolling, long max_steps, long& n, const StepHook& after_step) {
+  const std::vector<ContactParams> saved = w.pair_params;
+  for (ContactParams& p : w.pair_params) {
+    if (friction) p.friction = *friction;
+    // only where the pair has rolling resistance: a pair without it has no rolling history
+    if (rolling && p.rolling_friction > 0) p.rolling_friction = *rolling;
+  }
+  bool reached = false;
+  for (;; ++n) {
+    if (wall_stresses(w, box).mean() >= stress) {
+      reached = true;
+      break;
+    }
+    if (n >= max_steps) break;
+    for (int k = 0; k < 3; ++k) set_axis_speed(w, box, k, wall_speed_for_rate(w, box, k, rate));
+    w.step();
+    if (after_step) after_step(n);
+  }
+  for (Wall& x : w.walls) x.velocity = 0;
+  w.pair_params = saved;
+  return reached;
+}
+
+// Servo on all six walls until every wall stress is within the tolerance of the stress
+// and the unbalanced force index is below its threshold. False if the budget ran out.
+bool consolidate_to(World& w, const WallBox& box, const ConsolidationDef& c, const ServoDef& servo, double cap,
+                    long& n, const StepHook& after_step) {
+  ServoAxis axes[3] = {{0, c.alpha, c.beta}, {1, c.alpha, c.beta}, {2, c.alpha, c.beta}};
+  for (ServoAxis& a : axes) a.dashpot_in_gain = servo.dashpot_in_gain, a.feed_forward = servo.feed_forward;
+  bool settled = false;
+  for (;; ++n) {
+    const Vec3 sig = wall_stresses(w, box);
+    bool within = true;
+    for (int k = 0; k < 3; ++k) within = within && std::abs(sig[k] / c.stress - 1) < c.tolerance;
+    if (within && n % kUnbalancedCheckEvery == 0 && unbalanced_force_index(w) < c.max_unbalanced) {
+      settled = true;
+      break;
+    }
+    if (n >= c.max_steps) break;
+    for (ServoAxis& a : axes) a.update(w, box, c.stress, cap);
+    w.step();
+    if (after_step) after_step(n);
+  }
+  for (Wall& x : w.walls) x.velocity = 0;
+  return settled;
+}
+
+StepHook recorder(Bench& b) {
+  return [&b](long k) {
+    if (k % b.def.output.record_every == 0) b.record();
+    b.progress(0, 0, k);
+  };
+}
+
+}  // namespace
+
+Bench::Bench(const RunDef& d, Specimen& s, const RunCallbacks& c)
+    : def(d), sp(s), w(*s.world), box(s.box), cb(c), ref(reference_box(w, box)),
+      last_progress_(Clock::now()), last_t_(last_progress_), last_step_(w.step_count) {
+  sum.d50 = sp.d50;
+}
+
+void Bench::record() const {
+  if (cb.record) cb.record({stage, measure_macro(w, box, ref, sp.solid_volume, rate_now, sp.d50, def.material.density)});
+}
+
+void Bench::progress(double eps_a, double fraction_done, long stage_steps) {
+  if (!cb.progress && !cb.tick) return;
+  const auto now = Clock::now();
+  if (std::chrono::duration<double>(now - last_progress_).count() < 0.5) return;
+  last_progress_ = now;
+  if (cb.tick) cb.tick();
+  if (!cb.progress) return;
+  Progress p;
+  p.stage = stage_label(def.stages[stage]);
+  p.eps_a = eps_a;
+  const Vec3 sig = wall_stresses(w, box);
+  p.sigma_ratio = sig[2] > 0 ? sig[0] / sig[2] : 0;
+  p.steps_per_s = (w.step_count - last_step_) / std::chrono::duration<double>(now - last_t_).count();
+  p.step = stage_steps;
+  p.seconds_left = fraction_done > 0 && p.steps_per_s > 0 ? stage_steps * (1 / fraction_done - 1) / p.steps_per_s : -1;
+  last_step_ = w.step_count;
+  last_t_ = now;
+  cb.progress(p);
+}
+
+void Bench::fail(const std::string& why) const {
+  throw std::runtime_error("stage " + std::to_string(stage) + " (" + stage_label(def.stages[stage]) + "): " + why);
+}
+
+double Bench::rate_at(const RateDef& rate, double p) const {
+  return rate.strain_rate > 0 ? rate.strain_rate
+                              : rate.inertial_number / (sp.d50 * std::sqrt(def.material.density / p));
+}
+
+double Bench::consolidation_cap(double p) const {
+  return wall_speed_for_rate(w, box, 0, rate_at({0, kConsolidationCapInertial}, p));
+}
+
+void run_stage(Bench& b, const CompactionDef& s) {
+  long n = 0;
+  b.rate_now = b.rate_at(s.rate, s.stress);
+  if (!compact_to(b.w, b.box, s.stress, b.rate_now, s.friction, s.rolling_friction, s.max_steps, n, recorder(b)))
+    b.fail("the mean stress did not reach the target within max_steps");
+  if (s.void_ratio) {
+    const double e = void_ratio(b.w, b.box, b.sp.solid_volume);
+    if (e < s.void_ratio->first || e > s.void_ratio->second) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg, "reached e = %.4f, outside the requested [%.4f, %.4f] (lower the compaction friction for a denser specimen, raise it for a looser one)",
+                    e, s.void_ratio->first, s.void_ratio->second);
+      b.fail(msg);
+    }
+  }
+  b.rate_now = 0;
+}
+
+// Bisection on the compaction friction: each trial compacts a copy of the loose specimen
+// to the stress and consolidates it there (to 1 % of the stress, unbalanced force index
+// 0.02); the looser the more friction.
+void run_stage(Bench& b, const PrepareDef& s) {
+  const World loose = b.w;
+  b.rate_now = b.rate_at(s.rate, s.stress);
+  const double cap = b.consolidation_cap(s.stress);
+  ConsolidationDef settle;
+  settle.stress = s.stress;
+  settle.tolerance = 0.01;
+  settle.max_unbalanced = 0.02;
+  settle.max_steps = s.max_steps;
+  const std::pair<double, double> range = s.friction.value_or(std::pair{0.0, b.def.material.friction});
+  World trial, best;
+  double best_e = -1, best_mu = 0;
+  auto attempt = [&](double mu) {
+    trial = loose;
+    long k = 0;
+    if (!compact_to(trial, b.box, s.stress, b.rate_now, mu, s.rolling_friction, s.max_steps, k, {}))
+      b.fail("a trial compaction did not reach the stress within max_steps");
+    k = 0;
+    if (!consolidate_to(trial, b.box, settle, b.def.servo, cap, k, {}))
+      b.fail("a trial consolidation did not settle within max_steps");
+    const double e = void_ratio(trial, b.box, b.sp.solid_volume);
+    if (best_e < 0 || std::abs(e - s.void_ratio) < std::abs(best_e - s.void_ratio)) {
+      best_e = e, best_mu = mu;
+      best = trial;
+    }
+    return e;
+  };
+  double lo = range.first, hi = range.second;
+  const double e_lo = attempt(lo);
+  const double e_hi = std::abs(e_lo - s.void_ratio) <= s.tolerance ? e_lo : attempt(hi);
+  int trials = 2;
+  while (std::abs(best_e - s.void_ratio) > s.tolerance && trials < s.trials && s.void_ratio > e_lo &&
+         s.void_ratio < e_hi) {
+    const double mid = 0.5 * (lo + hi);
+    (attempt(mid) < s.void_ratio ? lo : hi) = mid;
+    ++trials;
+  }
+  if (std::abs(best_e - s.void_ratio) > s.tolerance) {
+    char msg[320];
+    std::snprintf(msg, sizeof msg, "e0 = %.4f is not reached within %.4f: compaction friction %.3g..%.3g gives e = %.4f..%.4f, the closest e = %.4f (friction %.4g) after %d trials",
+                  s.void_ratio, s.tolerance, range.first, range.second, e_lo, e_hi, best_e, best_mu, trials);
+    b.fail(msg);
+  }
+  b.w = best;
+  b.sum.prepared_void_ratio = best_e;
+  b.sum.compaction_friction = best_mu;
+  b.consolidation_stress = s.stress;
+  b.rate_now = 0;
+}
+
+void run_stage(Bench& b, const RelaxationDef& s) {
+  for (Wall& x : b.w.walls) x.velocity = 0;
+  const StepHook after_step = recorder(b);
+  for (long n = 0;; ++n) {
+    if (n % kUnbalancedCheckEvery == 0 && n > 0 && unbalanced_force_index(b.w) < s.max_unbalanced) break;
+    if (n >= s.max_steps) b.fail("the unbalanced force index did not fall below the threshold within max_steps");
+    b.w.step();
+    after_step(n);
+  }
+}
+
+void run_stage(Bench& b, const ConsolidationDef& s) {
+  long n = 0;
+  if (!consolidate_to(b.w, b.box, s, b.def.servo, b.consolidation_cap(s.stress), n, recorder(b)))
+    b.fail("the wall stresses did not settle within the tolerance within max_steps");
+  b.consolidation_stress = s.stress;
+}
+
+}  // namespace granlab
