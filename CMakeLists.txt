@@ -38,7 +38,7 @@ target_include_directories(granlab_clumps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
 
 add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp engine/neighbours.cpp
-                                   engine/contacts.cpp engine/integrate.cpp engine/energy.cpp)
+                                   engine/contacts.cpp engine/integrate.cpp engine/energy.cpp engine/world_state.cpp)
 target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
 add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp analysis/macro.cpp analysis/hdf5_output.cpp
@@ -53,7 +53,7 @@ target_link_libraries(granlab_calibrate PUBLIC Eigen3::Eigen PRIVATE NLopt::nlop
 
 # the laboratory, C++ only: specimens, stages, servo, membrane (no JSON, no files)
 add_library(granlab_lab STATIC lab/defs.cpp lab/loose_specimen.cpp lab/specimen.cpp lab/servo.cpp lab/membrane.cpp
-                               lab/stages.cpp lab/shear.cpp lab/run.cpp)
+                               lab/stages.cpp lab/shear.cpp lab/run.cpp lab/checkpoint.cpp)
 target_link_libraries(granlab_lab PUBLIC granlab_analysis)
 
 # the command line: config readers (app/config, the only code that knows the JSON

@@ -7,6 +7,7 @@
 #include <hdf5.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -50,27 +51,45 @@ void write_dataset(hid_t loc, const char* name, hid_t type, const T* data, hsize
 
 }  // namespace
 
-ResultsFile::ResultsFile(const std::string& path, const std::string& config_json,
-                         const std::string& version) {
-  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (file_ < 0) throw std::runtime_error("cannot create " + path);
-  write_string_attr(file_, "program", "granlab");
-  write_string_attr(file_, "version", version);
-  write_string_attr(file_, "config", config_json);
-  H5Gclose(H5Gcreate2(file_, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+ResultsFile::ResultsFile(const std::string& path, const std::string& config_json, const std::string& version,
+                         const std::string& spool)
+    : path_(path), config_(config_json), version_(version), spool_(spool) {
+  std::filesystem::create_directories(spool_);
 }
 
-ResultsFile::~ResultsFile() { close(); }
+ResultsFile::~ResultsFile() {
+  if (file_ >= 0) H5Fclose(file_);
+}
 
 void ResultsFile::close() {
   if (file_ >= 0) H5Fclose(file_);
   file_ = -1;
+  std::filesystem::remove_all(spool_);
+}
+
+std::string ResultsFile::spool_file(size_t frame) const {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06zu.h5", frame);
+  return (std::filesystem::path(spool_) / name).string();
+}
+
+void ResultsFile::keep_frames(const std::vector<Frame>& frames, bool bodies) {
+  frames_ = frames;
+  bodies_ = bodies;
+  for (size_t k = frames.size();; ++k) {
+    if (!std::filesystem::exists(spool_file(k))) break;
+    std::filesystem::remove(spool_file(k));
+  }
+  if (!bodies) std::filesystem::remove(std::filesystem::path(spool_) / "bodies.h5");
 }
 
 void ResultsFile::write_frame(const World& w) {
   char name[64];
   std::snprintf(name, sizeof name, "/frames/%06zu", frames_.size());
-  const hid_t g = H5Gcreate2(file_, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t file = H5Fcreate(spool_file(frames_.size()).c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot create " + spool_file(frames_.size()));
+  H5Gclose(H5Gcreate2(file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const hid_t g = H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   write_double_attr(g, "step", double(w.step_count));
   write_double_attr(g, "time", w.time);
   const int n = w.body_count();
@@ -104,11 +123,15 @@ void ResultsFile::write_frame(const World& w) {
       for (int c = 0; c < 3; ++c) sig[size_t(i) * 9 + 3 * r + c] = ps.sigma[i](r, c);
   write_dataset(g, "particle_stress", H5T_NATIVE_DOUBLE, sig.data(), n, 9);
   H5Gclose(g);
+  check(H5Fclose(file), "closing a frame");
   frames_.push_back({name, w.time, n});
 }
 
 void ResultsFile::write_shear_start(const World& w) {
-  const hid_t g = H5Gcreate2(file_, "bodies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const std::string spooled = (std::filesystem::path(spool_) / "bodies.h5").string();
+  const hid_t file = H5Fcreate(spooled.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot create " + spooled);
+  const hid_t g = H5Gcreate2(file, "bodies", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const size_t n = w.position.size();
   std::vector<double> buf(n * 3);
   for (size_t i = 0; i < n; ++i)
@@ -117,10 +140,26 @@ void ResultsFile::write_shear_start(const World& w) {
   write_dataset(g, "initial_friction_dissipated", H5T_NATIVE_DOUBLE, w.friction_dissipated.data(), n, 1);
   write_dataset(g, "template", H5T_NATIVE_INT, w.body_template.data(), n, 1);
   H5Gclose(g);
+  check(H5Fclose(file), "closing bodies");
+  bodies_ = true;
 }
 
 void ResultsFile::write_macro(const std::vector<std::string>& names,
                               const std::vector<std::vector<double>>& rows, const std::vector<int>& stage) {
+  file_ = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) throw std::runtime_error("cannot create " + path_);
+  write_string_attr(file_, "program", "granlab");
+  write_string_attr(file_, "version", version_);
+  write_string_attr(file_, "config", config_);
+  H5Gclose(H5Gcreate2(file_, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  auto copy = [&](const std::string& from, const std::string& object) {
+    const hid_t src = H5Fopen(from.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (src < 0) throw std::runtime_error("cannot read " + from);
+    check(H5Ocopy(src, object.c_str(), file_, object.c_str(), H5P_DEFAULT, H5P_DEFAULT), object.c_str());
+    H5Fclose(src);
+  };
+  for (size_t k = 0; k < frames_.size(); ++k) copy(spool_file(k), frames_[k].group);
+  if (bodies_) copy((std::filesystem::path(spool_) / "bodies.h5").string(), "/bodies");
   const hid_t g = H5Gcreate2(file_, "macro", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   std::vector<double> col(rows.size());
   for (size_t c = 0; c < names.size(); ++c) {

@@ -1,7 +1,8 @@
 #include "campaign.hpp"
 
-#include "run_folder.hpp"
+#include "../lab/stages.hpp"
 #include "output_folder.hpp"
+#include "run_folder.hpp"
 
 #include <omp.h>
 #include <signal.h>
@@ -16,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -24,6 +26,8 @@ namespace granlab {
 namespace fs = std::filesystem;
 
 namespace {
+
+std::atomic<int> runner_stop{0};  // the signal that asked the runner to stop (0: none)
 
 // A swept key or value as it stands in a run's name: letters, digits, '.', '-' and '_'
 // stay, every other byte becomes '_' (so a name is safe in any file system and shell).
@@ -176,6 +180,9 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     } catch (const InstabilityError& e) {
       std::fprintf(stderr, "\ngranlab: %s went unstable: %s\n", r.name.c_str(), e.what());
       return 3;
+    } catch (const RunInterrupted& e) {
+      std::fprintf(stderr, "\ngranlab: %s %s: run the campaign again to continue it\n", r.name.c_str(), e.what());
+      return kInterruptedStatus;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "\ngranlab: %s failed: %s\n", r.name.c_str(), e.what());
       return 1;
@@ -188,18 +195,34 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     munmap(shared, sizeof(std::atomic<int>));
     return status;
   }
-  // one process per run, `jobs` at a time, the cores shared between them
+  // one process per run, `jobs` at a time, the cores shared between them. A SIGTERM or
+  // SIGINT to the runner is passed on to its runs, which stop with a checkpoint; the
+  // runner waits for them and starts no more.
   size_t next = 0;
   int running = 0;
   std::fflush(nullptr);
   const pid_t runner = getpid();
-  while (next < todo.size() || running > 0) {
-    while (running < jobs && next < todo.size()) {
+  std::set<pid_t> children;
+  runner_stop.store(0);
+  struct sigaction a {}, old_term {}, old_int {};
+  a.sa_handler = [](int signo) { runner_stop.store(signo); };
+  sigemptyset(&a.sa_mask);
+  sigaction(SIGTERM, &a, &old_term);
+  sigaction(SIGINT, &a, &old_int);
+  bool passed_on = false;
+  while ((next < todo.size() && runner_stop.load() == 0) || running > 0) {
+    if (runner_stop.load() != 0 && !passed_on) {
+      for (pid_t c : children) kill(c, SIGTERM);
+      passed_on = true;
+    }
+    while (running < jobs && next < todo.size() && runner_stop.load() == 0) {
       const CampaignRun* r = todo[next++];
       active->fetch_add(1);
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error("cannot start a process for " + r->name);
       if (pid == 0) {
+        sigaction(SIGTERM, &old_term, nullptr);
+        sigaction(SIGINT, &old_int, nullptr);
         // a run dies with its runner, however the runner ends
         prctl(PR_SET_PDEATHSIG, SIGKILL);
         if (getppid() != runner) _exit(1);
@@ -208,17 +231,22 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
         _exit(rc);
       }
       ++running;
+      children.insert(pid);
     }
     int wstatus = 0;
-    if (wait(&wstatus) > 0) {
+    const pid_t done = wait(&wstatus);
+    if (done > 0) {
+      children.erase(done);
       --running;
       active->fetch_sub(1);
       const int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 1;
       status = std::max(status, rc);
     }
   }
+  sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGINT, &old_int, nullptr);
   munmap(shared, sizeof(std::atomic<int>));
-  return status;
+  return runner_stop.load() != 0 ? std::max(status, kInterruptedStatus) : status;
 }
 
 }  // namespace granlab

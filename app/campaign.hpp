@@ -35,8 +35,12 @@ struct CampaignOptions {
   bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
 };
 
+// The status of a campaign or run stopped by SIGTERM or SIGINT, its runs' checkpoints kept.
+inline constexpr int kInterruptedStatus = 130;
+
 // Runs the campaign; returns 0 when all runs completed (or were complete), 3 when a run
-// went unstable, 1 when one failed otherwise.
+// went unstable, 1 when one failed otherwise, kInterruptedStatus when it was stopped
+// (running it again continues from the checkpoints).
 int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                  const CampaignOptions& opt);
 

@@ -18,6 +18,9 @@
 
 namespace granlab {
 
+class StateWriter;
+class StateReader;
+
 // Global (non-contact) damping of body motion, applied to each body's force and torque.
 //   none
 //   local    Cundall's local non-viscous damping: F_i -= alpha |F_i| sign(v_i) for each
@@ -251,6 +254,12 @@ class World {
   // 1e-12 J): energy from nowhere, the mark of a time step above the stable one or of a
   // stiffness met too suddenly. The message names the time step against the critical one.
   void check_energy_books(double factor = 2.0) const;
+
+  // The whole state (set-up, bodies, contacts with their histories, neighbour
+  // bookkeeping, energy books, counters) as bytes, and back: a loaded world steps on bit
+  // for bit as the saved one (engine/world_state.cpp).
+  void save(StateWriter& out) const;
+  void load(StateReader& in);
 
   // Per-phase wall-clock seconds, accumulated.
   struct Timers {

@@ -140,6 +140,10 @@ struct ServoDef {
 struct OutputDef {
   long record_every = 200;  // steps; while shearing a record's wall stresses are their means over these
   int frames = 20;          // frames over the shearing
+  // a checkpoint every this many wall seconds, or (when > 0) steps, and at SIGTERM or
+  // SIGINT (app/run_folder.hpp); it does not change the run's results
+  double checkpoint_seconds = 300;
+  long checkpoint_steps = 0;
   bool operator==(const OutputDef&) const = default;
 };
 

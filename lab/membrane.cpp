@@ -131,4 +131,16 @@ void PressureMembrane::apply(World& w, const WallBox& box, double pressure) {
   }
 }
 
+void PressureMembrane::save(StateWriter& out) const {
+  out.put(axis_), out.put(a_), out.put(b_), out.put(n_), out.put(offset_), out.put(hits_);
+  out.put(owner_), out.put(top_), out.put(open_), out.put(r_max_), out.put(owners_rebuild_);
+}
+
+PressureMembrane PressureMembrane::load(StateReader& in) {
+  PressureMembrane m;
+  in.get(m.axis_), in.get(m.a_), in.get(m.b_), in.get(m.n_), in.get(m.offset_), in.get(m.hits_);
+  in.get(m.owner_), in.get(m.top_), in.get(m.open_), in.get(m.r_max_), in.get(m.owners_rebuild_);
+  return m;
+}
+
 }  // namespace granlab

@@ -30,6 +30,7 @@
 #pragma once
 
 #include "../analysis/wall_stress.hpp"
+#include "../engine/state_io.hpp"
 #include "../engine/world.hpp"
 
 #include <array>
@@ -48,9 +49,13 @@ class PressureMembrane {
   std::array<int, 2> cells() const { return {n_[0], n_[1]}; }
   // Hit cells of each face at the last apply (0: the min face, 1: the max face).
   int hit_cells(int face) const { return hits_[face]; }
+  // Its whole state as bytes, and back (checkpoints).
+  void save(StateWriter& out) const;
+  static PressureMembrane load(StateReader& in);
 
  private:
-  int axis_, a_, b_;       // the membrane's axis and the two axes along its faces
+  PressureMembrane() = default;
+  int axis_ = 2, a_ = 0, b_ = 1;       // the membrane's axis and the two axes along its faces
   std::array<int, 2> n_;   // cells along a_ and b_
   std::array<double, 2> offset_{0, 0};  // wall position minus mean surface, per face, when laid on
   std::array<int, 2> hits_{0, 0};

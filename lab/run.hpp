@@ -62,10 +62,17 @@ struct RunCallbacks {
   // Called between steps about twice a second: where a run may change its OpenMP thread
   // count (results do not depend on it).
   std::function<void()> tick;
+  // Called at every pause point (after each step, the run's state whole, `next_step` the
+  // stage's next): may write a checkpoint (lab/checkpoint.hpp); true stops the run there
+  // (run_stages throws RunInterrupted).
+  std::function<bool(const class Bench&, long next_step, bool restart_stage)> pause;
 };
 
 // Runs every stage, records macro rows and frames through the callbacks, returns the
 // summary. Throws InstabilityError or std::runtime_error (a stage that cannot finish).
 RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb);
+// The same from a checkpoint (lab/checkpoint.hpp): `resume` holds the run's state; sp
+// is filled from it. Bit-identical to the run never interrupted.
+RunSummary resume_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb, class StateReader& resume);
 
 }  // namespace granlab

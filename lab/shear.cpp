@@ -46,51 +46,54 @@ void run_stage(Bench& bench, const ShearDef& s) {
   const WallBox& box = bench.box;
   RunSummary& sum = bench.sum;
   const Specimen& sp = bench.sp;
+  StageState& st = bench.state;
   const ServoDef& servo = bench.def.servo;
   const double rho = bench.def.material.density;
-  const double sigma3 = s.sigma3 ? *s.sigma3 : bench.consolidation_stress;
-  if (!(sigma3 > 0)) bench.fail("needs a consolidation stage before it, or sigma3");
-  const double rate = bench.rate_now = bench.rate_at(s.rate, sigma3);
   const double b_target = s.b_target();
-  // a membrane replaces the sigma3 walls; laid on before the reference is taken (its
-  // walls keep their positions, so the box and e0 are those of the consolidated specimen)
-  std::optional<PressureMembrane> membrane;
-  if (s.sigma3_boundary == Sigma3Boundary::membrane) {
-    membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
-    membrane->apply(w, box, sigma3);
+  if (!st.begun) {
+    st.begun = true;
+    st.sigma3 = s.sigma3 ? *s.sigma3 : bench.consolidation_stress;
+    if (!(st.sigma3 > 0)) bench.fail("needs a consolidation stage before it, or sigma3");
+    bench.rate_now = bench.rate_at(s.rate, st.sigma3);
+    // a membrane replaces the sigma3 walls; laid on before the reference is taken (its
+    // walls keep their positions, so the box and e0 are those of the consolidated specimen)
+    if (s.sigma3_boundary == Sigma3Boundary::membrane) {
+      st.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
+      st.membrane->apply(w, box, st.sigma3);
+    }
+    bench.ref = reference_box(w, box);
+    sum.e0 = void_ratio(w, box, sp.solid_volume);
+    sum.kappa = w.max_contact_stiffness() / (st.sigma3 * sp.d50);
+    for (Vec3& r : w.rotation_accum) r.setZero();
+    bench.record();
+    if (bench.cb.shear_start) bench.cb.shear_start(w);
+    if (bench.cb.frame) bench.cb.frame(w);
+    // the servo errors are reported for the targets a servo holds: sigma3 on every path
+    // but constant volume (whose lateral walls follow the volume), b on the true
+    // triaxial paths
+    sum.servo_sigma3 = s.path != ShearPath::constant_volume;
+    sum.servo_b = s.true_triaxial();
+    for (int k = 1; k < 3; ++k) {
+      st.servo[k] = ServoAxis{k, servo.alpha, servo.beta};
+      st.servo[k].dashpot_in_gain = servo.dashpot_in_gain;
+      st.servo[k].feed_forward = servo.feed_forward;
+    }
   }
-  const ReferenceBox& ref = bench.ref = reference_box(w, box);
-  sum.e0 = void_ratio(w, box, sp.solid_volume);
-  sum.kappa = w.max_contact_stiffness() / (sigma3 * sp.d50);
-  for (Vec3& r : w.rotation_accum) r.setZero();
-  bench.record();
-  if (bench.cb.shear_start) bench.cb.shear_start(w);
-  if (bench.cb.frame) bench.cb.frame(w);
-  // the servo errors are reported for the targets a servo holds: sigma3 on every path
-  // but constant volume (whose lateral walls follow the volume), b on the true
-  // triaxial paths
-  sum.servo_sigma3 = s.path != ShearPath::constant_volume;
-  sum.servo_b = s.true_triaxial();
+  const double sigma3 = st.sigma3;
+  const double rate = bench.rate_now;
+  const ReferenceBox& ref = bench.ref;
   const double v_axial = 0.5 * rate * ref.lengths[0];
   const double v_cap = servo.speed_factor * v_axial;
-  ServoAxis servo2{1, servo.alpha, servo.beta}, servo3{2, servo.alpha, servo.beta};
-  servo2.dashpot_in_gain = servo3.dashpot_in_gain = servo.dashpot_in_gain;
-  servo2.feed_forward = servo3.feed_forward = servo.feed_forward;
+  ServoAxis &servo2 = st.servo[1], &servo3 = st.servo[2];
   const int frames = bench.def.output.frames;
   const long every = bench.def.output.record_every;
-  int next_frame = 1;
-  double i_sum = 0;
-  long i_count = 0;
-  std::vector<MacroState> shear;
   auto hold_sigma3 = [&]() {
-    if (membrane)
-      membrane->apply(w, box, sigma3);
+    if (st.membrane)
+      st.membrane->apply(w, box, sigma3);
     else
       servo3.update(w, box, sigma3, v_cap);
   };
-  Vec3 sig_sum = Vec3::Zero();  // wall stresses summed over the steps since the last record
-  long sig_count = 0;
-  for (long n = 0;; ++n) {
+  for (long n = st.n;; ++n) {
     const Vec3 l = box_lengths(w, box);
     const double eps1 = (ref.lengths[0] - l[0]) / ref.lengths[0];
     if (eps1 >= s.axial_strain) break;
@@ -133,8 +136,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
     // it (about 0.04 % of axial strain in the examples), as a load cell averages over
     // its sampling time; a single step's reading holds the rattle of single contacts
     const Vec3 sig_step = wall_stresses(w, box);
-    sig_sum += sig_step;
-    ++sig_count;
+    st.sig_sum += sig_step;
+    ++st.sig_count;
     if (sum.servo_sigma3 && (ref.lengths[0] - box_lengths(w, box)[0]) / ref.lengths[0] > kSettledStrain) {
       sum.max_sigma3_error_step = std::max(sum.max_sigma3_error_step, std::abs(sig_step[2] / sigma3 - 1));
       if (sum.servo_b && std::abs(sig_step[0] - sig_step[2]) > 0)
@@ -142,35 +145,36 @@ void run_stage(Bench& bench, const ShearDef& s) {
     }
     if (n % every == 0) {
       MacroState m = measure_macro(w, box, ref, sp.solid_volume, rate, sp.d50, rho);
-      set_wall_stresses(m, sig_sum / sig_count, rate, sp.d50, rho);
-      sig_sum.setZero();
-      sig_count = 0;
+      set_wall_stresses(m, st.sig_sum / st.sig_count, rate, sp.d50, rho);
+      st.sig_sum.setZero();
+      st.sig_count = 0;
       if (bench.cb.record) bench.cb.record({bench.stage, m});
-      shear.push_back(m);
-      i_sum += m.inertial_number;
-      ++i_count;
+      st.rows.push_back(m);
+      st.i_sum += m.inertial_number;
+      ++st.i_count;
       if (sum.servo_sigma3 && m.eps[0] > kSettledStrain) {
         sum.max_sigma3_error = std::max(sum.max_sigma3_error, std::abs(m.sigma[2] / sigma3 - 1));
         if (sum.servo_b) sum.max_b_error = std::max(sum.max_b_error, std::abs(m.b - b_target));
       }
     }
-    if (frames > 0 && eps1 >= s.axial_strain * next_frame / frames) {
+    if (frames > 0 && eps1 >= s.axial_strain * st.next_frame / frames) {
       if (bench.cb.frame) bench.cb.frame(w);
-      ++next_frame;
+      ++st.next_frame;
     }
     bench.progress(eps1, eps1 / s.axial_strain, n);
+    bench.pause(n + 1);
   }
   for (Wall& x : w.walls) x.velocity = 0;
   MacroState last = measure_macro(w, box, ref, sp.solid_volume, rate, sp.d50, rho);
-  if (sig_count > 0) set_wall_stresses(last, sig_sum / sig_count, rate, sp.d50, rho);
-  shear.push_back(last);
-  if (bench.cb.frame && next_frame <= frames) bench.cb.frame(w);
-  const ShearStatistics st = shear_statistics(shear, kDilatancyBase, kSettledStrain);
-  sum.phi_max_deg = st.phi_max_deg;
-  sum.eps_a_at_peak = st.eps_a_at_peak;
-  sum.psi_max_deg = st.psi_max_deg;
-  sum.mean_b = st.mean_b;
-  sum.inertial_number = i_count ? i_sum / i_count : 0;
+  if (st.sig_count > 0) set_wall_stresses(last, st.sig_sum / st.sig_count, rate, sp.d50, rho);
+  st.rows.push_back(last);
+  if (bench.cb.frame && st.next_frame <= frames) bench.cb.frame(w);
+  const ShearStatistics stats = shear_statistics(st.rows, kDilatancyBase, kSettledStrain);
+  sum.phi_max_deg = stats.phi_max_deg;
+  sum.eps_a_at_peak = stats.eps_a_at_peak;
+  sum.psi_max_deg = stats.psi_max_deg;
+  sum.mean_b = stats.mean_b;
+  sum.inertial_number = st.i_count ? st.i_sum / st.i_count : 0;
   bench.rate_now = 0;
 }
 

@@ -17,14 +17,18 @@ using StepHook = std::function<void(long)>;
 
 // Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle
 // friction set to `friction` and the rolling friction to `rolling` meanwhile (restored
-// after). False if the budget ran out.
+// after from `saved`, which keeps them; `resumed`: already set). False if the budget ran
+// out.
 bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
-                std::optional<double> rolling, long max_steps, long& n, const StepHook& after_step) {
-  const std::vector<ContactParams> saved = w.pair_params;
-  for (ContactParams& p : w.pair_params) {
-    if (friction) p.friction = *friction;
-    // only where the pair has rolling resistance: a pair without it has no rolling history
-    if (rolling && p.rolling_friction > 0) p.rolling_friction = *rolling;
+                std::optional<double> rolling, long max_steps, long& n, std::vector<ContactParams>& saved,
+                bool resumed, const StepHook& after_step) {
+  if (!resumed) {
+    saved = w.pair_params;
+    for (ContactParams& p : w.pair_params) {
+      if (friction) p.friction = *friction;
+      // only where the pair has rolling resistance: a pair without it has no rolling history
+      if (rolling && p.rolling_friction > 0) p.rolling_friction = *rolling;
+    }
   }
   bool reached = false;
   for (;; ++n) {
@@ -44,10 +48,13 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, std::o
 
 // Servo on all six walls until every wall stress is within the tolerance of the stress
 // and the unbalanced force index is below its threshold. False if the budget ran out.
+// `axes`: the servo of each axis (set up here unless `resumed`).
 bool consolidate_to(World& w, const WallBox& box, const ConsolidationDef& c, const ServoDef& servo, double cap,
-                    long& n, const StepHook& after_step) {
-  ServoAxis axes[3] = {{0, c.alpha, c.beta}, {1, c.alpha, c.beta}, {2, c.alpha, c.beta}};
-  for (ServoAxis& a : axes) a.dashpot_in_gain = servo.dashpot_in_gain, a.feed_forward = servo.feed_forward;
+                    long& n, std::array<ServoAxis, 3>& axes, bool resumed, const StepHook& after_step) {
+  if (!resumed) {
+    axes = {ServoAxis{0, c.alpha, c.beta}, ServoAxis{1, c.alpha, c.beta}, ServoAxis{2, c.alpha, c.beta}};
+    for (ServoAxis& a : axes) a.dashpot_in_gain = servo.dashpot_in_gain, a.feed_forward = servo.feed_forward;
+  }
   bool settled = false;
   for (;; ++n) {
     const Vec3 sig = wall_stresses(w, box);
@@ -66,10 +73,12 @@ bool consolidate_to(World& w, const WallBox& box, const ConsolidationDef& c, con
   return settled;
 }
 
+// After step k of a stage: its record, progress, and a pause point.
 StepHook recorder(Bench& b) {
   return [&b](long k) {
     if (k % b.def.output.record_every == 0) b.record();
     b.progress(0, 0, k);
+    b.pause(k + 1);
   };
 }
 
@@ -77,7 +86,7 @@ StepHook recorder(Bench& b) {
 
 Bench::Bench(const RunDef& d, Specimen& s, const RunCallbacks& c)
     : def(d), sp(s), w(*s.world), box(s.box), cb(c), ref(reference_box(w, box)),
-      last_progress_(Clock::now()), last_t_(last_progress_), last_step_(w.step_count) {
+      t_start_(Clock::now()), last_progress_(t_start_), last_t_(t_start_), last_step_(w.step_count) {
   sum.d50 = sp.d50;
 }
 
@@ -114,14 +123,22 @@ double Bench::rate_at(const RateDef& rate, double p) const {
                               : rate.inertial_number / (sp.d50 * std::sqrt(def.material.density / p));
 }
 
+void Bench::pause(long next_step, bool restart_stage) {
+  if (cb.pause && cb.pause(*this, next_step, restart_stage))
+    throw RunInterrupted("stopped at step " + std::to_string(w.step_count) + " with a checkpoint");
+}
+
 double Bench::consolidation_cap(double p) const {
   return wall_speed_for_rate(w, box, 0, rate_at({0, kConsolidationCapInertial}, p));
 }
 
 void run_stage(Bench& b, const CompactionDef& s) {
-  long n = 0;
+  long n = b.state.n;
   b.rate_now = b.rate_at(s.rate, s.stress);
-  if (!compact_to(b.w, b.box, s.stress, b.rate_now, s.friction, s.rolling_friction, s.max_steps, n, recorder(b)))
+  const bool resumed = b.state.begun;
+  b.state.begun = true;
+  if (!compact_to(b.w, b.box, s.stress, b.rate_now, s.friction, s.rolling_friction, s.max_steps, n,
+                  b.state.saved_params, resumed, recorder(b)))
     b.fail("the mean stress did not reach the target within max_steps");
   if (s.void_ratio) {
     const double e = void_ratio(b.w, b.box, b.sp.solid_volume);
@@ -150,13 +167,18 @@ void run_stage(Bench& b, const PrepareDef& s) {
   const std::pair<double, double> range = s.friction.value_or(std::pair{0.0, b.def.material.friction});
   World trial, best;
   double best_e = -1, best_mu = 0;
+  // the trials run on copies: the specimen itself is the loose one until the end, so a
+  // pause in a trial is a pause at the stage's start
+  const StepHook pause_here = [&b](long) { b.pause(0, true); };
   auto attempt = [&](double mu) {
     trial = loose;
     long k = 0;
-    if (!compact_to(trial, b.box, s.stress, b.rate_now, mu, s.rolling_friction, s.max_steps, k, {}))
+    std::vector<ContactParams> saved;
+    if (!compact_to(trial, b.box, s.stress, b.rate_now, mu, s.rolling_friction, s.max_steps, k, saved, false, pause_here))
       b.fail("a trial compaction did not reach the stress within max_steps");
     k = 0;
-    if (!consolidate_to(trial, b.box, settle, b.def.servo, cap, k, {}))
+    std::array<ServoAxis, 3> axes;
+    if (!consolidate_to(trial, b.box, settle, b.def.servo, cap, k, axes, false, pause_here))
       b.fail("a trial consolidation did not settle within max_steps");
     const double e = void_ratio(trial, b.box, b.sp.solid_volume);
     if (best_e < 0 || std::abs(e - s.void_ratio) < std::abs(best_e - s.void_ratio)) {
@@ -191,7 +213,8 @@ void run_stage(Bench& b, const PrepareDef& s) {
 void run_stage(Bench& b, const RelaxationDef& s) {
   for (Wall& x : b.w.walls) x.velocity = 0;
   const StepHook after_step = recorder(b);
-  for (long n = 0;; ++n) {
+  b.state.begun = true;
+  for (long n = b.state.n;; ++n) {
     if (n % kUnbalancedCheckEvery == 0 && n > 0 && unbalanced_force_index(b.w) < s.max_unbalanced) break;
     if (n >= s.max_steps) b.fail("the unbalanced force index did not fall below the threshold within max_steps");
     b.w.step();
@@ -200,8 +223,11 @@ void run_stage(Bench& b, const RelaxationDef& s) {
 }
 
 void run_stage(Bench& b, const ConsolidationDef& s) {
-  long n = 0;
-  if (!consolidate_to(b.w, b.box, s, b.def.servo, b.consolidation_cap(s.stress), n, recorder(b)))
+  long n = b.state.n;
+  const bool resumed = b.state.begun;
+  if (!resumed) b.state.speed_cap = b.consolidation_cap(s.stress);
+  b.state.begun = true;
+  if (!consolidate_to(b.w, b.box, s, b.def.servo, b.state.speed_cap, n, b.state.servo, resumed, recorder(b)))
     b.fail("the wall stresses did not settle within the tolerance within max_steps");
   b.consolidation_stress = s.stress;
 }

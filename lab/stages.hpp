@@ -5,9 +5,13 @@
 // the strains are measured from, the last consolidation stress, the summary so far.
 #pragma once
 
+#include "membrane.hpp"
 #include "run.hpp"
+#include "servo.hpp"
 
+#include <array>
 #include <chrono>
+#include <optional>
 
 namespace granlab {
 
@@ -20,6 +24,30 @@ inline constexpr double kConsolidationCapInertial = 1e-3;
 // The servo errors, b and the dilatancy are measured once the axial strain passes this
 // (0.5 %): the first records of shearing hold the walls' start-up.
 inline constexpr double kSettledStrain = 0.005;
+
+// Where the running stage is in its loop: what a checkpoint keeps of it besides the
+// world (lab/checkpoint.hpp). A stage resumed from it skips its set-up.
+struct StageState {
+  bool begun = false;  // the stage's set-up is done
+  long n = 0;          // the next step of the stage
+  std::vector<ContactParams> saved_params;  // compaction: the pair parameters to restore after it
+  std::array<ServoAxis, 3> servo{ServoAxis{0}, ServoAxis{1}, ServoAxis{2}};  // the axes a stage drives
+  double speed_cap = 0;  // m/s, consolidation: the servo's cap, from the box at the stage's start
+  // shear
+  double sigma3 = 0;
+  std::optional<PressureMembrane> membrane;
+  int next_frame = 1;
+  double i_sum = 0;
+  long i_count = 0;
+  std::vector<MacroState> rows;  // the shearing's records
+  Vec3 sig_sum = Vec3::Zero();   // wall stresses summed since the last record
+  long sig_count = 0;
+};
+
+// A checkpoint asked the run to stop (RunCallbacks::pause returned true).
+struct RunInterrupted : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 class Bench {
  public:
@@ -35,6 +63,8 @@ class Bench {
   double rate_now = 0;              // 1/s, the imposed strain rate (recorded with I)
   int stage = 0;                    // index of the stage running
   double consolidation_stress = 0;  // Pa, of the last prepare or consolidation stage
+  StageState state;                 // of the running stage
+  double seconds_before = 0;        // wall seconds of the sessions before a resume
 
   void record() const;  // a macro row of the state now
   // A progress report at most every half second.
@@ -44,12 +74,21 @@ class Bench {
   double rate_at(const RateDef& rate, double p) const;
   // The consolidation servo's wall speed cap at stress p.
   double consolidation_cap(double p) const;
+  // A pause point after a step: the state is whole, with `next_step` the stage's next
+  // step (or, with restart_stage, the stage not begun: a prepare stage's trials). A
+  // checkpoint may be taken here; throws RunInterrupted when the run is to stop.
+  void pause(long next_step, bool restart_stage = false);
+  // Wall seconds since this session's start.
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - t_start_).count(); }
 
  private:
   using Clock = std::chrono::steady_clock;
-  Clock::time_point last_progress_, last_t_;
+  Clock::time_point t_start_, last_progress_, last_t_;
   uint64_t last_step_ = 0;
 };
+
+// The stages from bench.stage on (`resumed`: that stage from bench.state), then the summary.
+RunSummary run_from(Bench& bench, bool resumed);
 
 void run_stage(Bench& b, const PrepareDef& s);
 void run_stage(Bench& b, const CompactionDef& s);

@@ -21,8 +21,9 @@ add_executable(granlab_tests
   test_calibrate.cpp
   test_bad_input.cpp
   test_config.cpp
-  test_servo.cpp)
-target_link_libraries(granlab_tests PRIVATE granlab_app Catch2::Catch2)
+  test_servo.cpp
+  test_checkpoint.cpp)
+target_link_libraries(granlab_tests PRIVATE granlab_app Catch2::Catch2 HDF5::HDF5)
 target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   GRANLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -250,9 +250,19 @@ RunDef read_run(const Json& json) {
   }
   if (root.has("output")) {
     const JsonNode o = root.at("output");
-    o.allow_only({"record_every", "frames"});
+    o.allow_only({"record_every", "frames", "checkpoint_every"});
     r.output.record_every = o.integer("record_every", r.output.record_every, 1, 1L << 40);
     r.output.frames = static_cast<int>(o.integer("frames", r.output.frames, 0, 100000));
+    if (o.has("checkpoint_every")) {
+      const JsonNode c = o.at("checkpoint_every");
+      c.expect_object();
+      if (c.json().size() != 1) c.fail("expected {\"seconds\": s} or {\"steps\": n}");
+      c.allow_only({"seconds", "steps"});
+      if (c.has("steps"))
+        r.output.checkpoint_steps = c.integer("steps", 0, 1, 1L << 50);
+      else
+        r.output.checkpoint_seconds = c.number_in("seconds", r.output.checkpoint_seconds, 0, 1e9, true);
+    }
   }
   return r;
 }

@@ -23,7 +23,9 @@
 //   "servo": {"alpha": 0.8, "beta": 0.1, "speed_factor": 30,
 //             "gain": "springs_and_dashpots" | "springs",
 //             "feed_forward": true},   // lab/servo.hpp (also in consolidation)
-//   "output": {"record_every": steps (200; while shearing a record's wall stresses are
+//   "output": {"checkpoint_every": {"seconds": 300} | {"steps": N} (a checkpoint of the
+//              whole state, app/run_folder.hpp; and one at SIGTERM or SIGINT),
+//              "record_every": steps (200; while shearing a record's wall stresses are
 //              their means over these steps), "frames": number of frames over shearing (20)}
 // }
 // Stages:

@@ -1,0 +1,53 @@
+#include "checkpoint.hpp"
+
+#include <chrono>
+
+namespace granlab {
+
+namespace {
+
+void put_stage_state(StateWriter& out, const StageState& st) {
+  out.put(st.begun), out.put(st.n), out.put(st.saved_params), out.put(st.servo), out.put(st.speed_cap), out.put(st.sigma3);
+  out.put(st.membrane.has_value());
+  if (st.membrane) st.membrane->save(out);
+  out.put(st.next_frame), out.put(st.i_sum), out.put(st.i_count), out.put(st.rows), out.put(st.sig_sum);
+  out.put(st.sig_count);
+}
+
+void get_stage_state(StateReader& in, StageState& st) {
+  in.get(st.begun), in.get(st.n), in.get(st.saved_params), in.get(st.servo), in.get(st.speed_cap), in.get(st.sigma3);
+  if (in.get<bool>()) st.membrane.emplace(PressureMembrane::load(in));
+  in.get(st.next_frame), in.get(st.i_sum), in.get(st.i_count), in.get(st.rows), in.get(st.sig_sum);
+  in.get(st.sig_count);
+}
+
+}  // namespace
+
+void save_run_state(StateWriter& out, const Bench& b, long next_step, bool restart_stage) {
+  out.put(kCheckpointFormat);
+  b.w.save(out);
+  out.put(b.sp.box), out.put(b.sp.d50), out.put(b.sp.solid_volume);
+  out.put(b.sum), out.put(b.ref), out.put(b.rate_now), out.put(b.stage), out.put(b.consolidation_stress);
+  out.put(b.seconds_before + b.elapsed());
+  StageState st;  // a stage to start over keeps none of its own state
+  const StageState& keep = restart_stage ? st : b.state;
+  put_stage_state(out, keep);
+  // the next step: written last so that the stage state above is the running one's
+  out.put(restart_stage ? 0L : next_step);
+}
+
+RunSummary resume_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb, StateReader& in) {
+  if (in.get<uint32_t>() != kCheckpointFormat) throw std::runtime_error("checkpoint: written by another build of granlab");
+  sp.world = std::make_unique<World>();
+  sp.world->load(in);
+  in.get(sp.box), in.get(sp.d50), in.get(sp.solid_volume);
+  Bench bench(def, sp, cb);
+  in.get(bench.sum), in.get(bench.ref), in.get(bench.rate_now), in.get(bench.stage), in.get(bench.consolidation_stress);
+  in.get(bench.seconds_before);
+  get_stage_state(in, bench.state);
+  in.get(bench.state.n);
+  if (!in.done()) throw std::runtime_error("checkpoint: bytes left over");
+  return run_from(bench, true);
+}
+
+}  // namespace granlab

@@ -1,0 +1,176 @@
+// Checkpoint and restart (app/run_folder.hpp, lab/checkpoint.hpp): a world saved and
+// loaded steps on bit for bit; a run killed at random moments resumes to the bytes of
+// one never interrupted, on 1 and 2 threads; a stop signal leaves a checkpoint.
+#include "cli.hpp"
+#include "engine/state_io.hpp"
+#include "lab/run.hpp"
+#include "lab_fixtures.hpp"
+
+#include <catch2/catch.hpp>
+#include <hdf5.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <cstring>
+#include <map>
+#include <random>
+#include <thread>
+
+using namespace granlab;
+namespace fs = std::filesystem;
+
+namespace {
+
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0);
+}
+
+// Every dataset of an HDF5 file: its path and its raw bytes.
+std::map<std::string, std::string> datasets(const fs::path& file) {
+  std::map<std::string, std::string> out;
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  auto visit = [](hid_t obj, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+    if (info->type != H5O_TYPE_DATASET) return 0;
+    const hid_t set = H5Dopen2(obj, name, H5P_DEFAULT);
+    const hid_t type = H5Dget_type(set);
+    const hid_t space = H5Dget_space(set);
+    const size_t bytes = H5Tget_size(type) * static_cast<size_t>(H5Sget_simple_extent_npoints(space));
+    std::string buf(bytes, '\0');
+    if (bytes) H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+    (*static_cast<std::map<std::string, std::string>*>(data))[name] = buf;
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Dclose(set);
+    return 0;
+  };
+  H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_NATIVE, visit, &out, H5O_INFO_BASIC);
+  H5Fclose(f);
+  return out;
+}
+
+// summary.json less the timings
+Json summary_less_timings(const fs::path& run) {
+  Json s = read_json_file((run / "summary.json").string());
+  s.erase("wall_seconds");
+  s.erase("phase_seconds");
+  return s;
+}
+
+// The lab tests' specimen with rolling resistance, sheared under a membrane: the state
+// a checkpoint must hold (springs, couples, servo and membrane) all in use.
+Json checkpointed_run(long every) {
+  Json c = test::small_run(R"({"type": "shear", "path": "true_triaxial", "b": 0.5, "axial_strain": 0.03,
+                               "sigma3_boundary": "membrane"})");
+  c["material"]["rolling_friction"] = 0.1;
+  c["output"]["checkpoint_every"] = {{"steps", every}};
+  c["output"]["frames"] = 6;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("a world saved and loaded steps on bit for bit as the saved one", "[checkpoint]") {
+  RunDef def = test::small_run_def();
+  def.material.rolling_friction = 0.1;
+  Specimen sp = build_specimen(def);
+  run_stages(def, sp, {});
+  World& a = *sp.world;
+  for (Wall& w : a.walls) w.velocity = 1e-4 * w.normal_sign();  // the walls squeeze
+  for (int k = 0; k < 200; ++k) a.step();
+  StateWriter out;
+  a.save(out);
+  World b;
+  StateReader in(out.bytes());
+  b.load(in);
+  CHECK(in.done());
+  for (int k = 0; k < 2000; ++k) a.step(), b.step();
+  CHECK(a.step_count == b.step_count);
+  CHECK(a.rebuild_count == b.rebuild_count);
+  CHECK(a.rebuild_count > 1);
+  CHECK(same_bytes(a.position, b.position));
+  CHECK(same_bytes(a.orientation, b.orientation));
+  CHECK(same_bytes(a.velocity, b.velocity));
+  CHECK(same_bytes(a.ang_momentum, b.ang_momentum));
+  CHECK(same_bytes(a.pairs.records, b.pairs.records));
+  CHECK(same_bytes(a.pairs.couples, b.pairs.couples));
+  CHECK(same_bytes(a.wall_contacts.records, b.wall_contacts.records));
+  CHECK(std::memcmp(&a.energy, &b.energy, sizeof(Energy)) == 0);
+  // a truncated state is refused, not read past its end
+  const std::string cut = out.bytes().substr(0, out.bytes().size() / 2);
+  StateReader short_in(cut);
+  World c;
+  CHECK_THROWS_AS(c.load(short_in), std::runtime_error);
+}
+
+TEST_CASE("a run killed at random moments three times resumes to the bytes of one never interrupted, on 1 and 2 threads",
+          "[checkpoint]") {
+  const fs::path d = test::scratch("checkpoint", "kill");
+  std::ofstream(d / "run.json") << checkpointed_run(1500).dump(2);
+  // the run never interrupted, on 2 threads
+  REQUIRE(test::granlab_cli({"run", "-q", "-t", "2", "run.json", "-o", "reference"}, d).status == 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(test::granlab_cli({"run", "-q", "-t", "1", "run.json", "-o", "timing"}, d).status == 0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::random_device seed;
+  std::mt19937 rng(seed());
+  // each try is killed at a random moment after it has written a checkpoint of its own,
+  // within a fifth of the run's time: three tries do not finish it
+  std::uniform_real_distribution<double> when(0.0, 0.2);
+  const fs::path checkpoint = d / "killed" / "run.partial" / "checkpoint.bin";
+  // killed three times (SIGKILL: no chance to write anything), on 1, 2 and 1 threads
+  std::vector<double> kills;
+  for (const char* threads : {"1", "2", "1"}) {
+    const auto before = fs::exists(checkpoint) ? fs::last_write_time(checkpoint) : fs::file_time_type::min();
+    const pid_t pid = test::start_granlab({"run", "-q", "-t", threads, "run.json", "-o", "killed"}, d, d / "err.txt");
+    for (int k = 0; k < 2000 && !(fs::exists(checkpoint) && fs::last_write_time(checkpoint) != before); ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const double at = when(rng) * seconds;
+    kills.push_back(at);
+    std::this_thread::sleep_for(std::chrono::duration<double>(at));
+    kill(pid, SIGKILL);
+    const test::CliResult killed = test::wait_granlab(pid, d / "err.txt");
+    INFO(killed.err);
+    CHECK(killed.status == 128 + SIGKILL);
+  }
+  INFO("killed " << kills[0] << ", " << kills[1] << ", " << kills[2] << " s after a checkpoint, of a " << seconds
+                 << " s run");
+  REQUIRE(fs::exists(d / "killed" / "run.partial" / "checkpoint.bin"));
+  CHECK_FALSE(fs::exists(d / "killed" / "run"));
+  const test::CliResult r = test::granlab_cli({"run", "-q", "-t", "2", "run.json", "-o", "killed"}, d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const fs::path a = d / "reference" / "run", b = d / "killed" / "run";
+  CHECK(test::read_text(a / "macro.csv") == test::read_text(b / "macro.csv"));
+  CHECK(summary_less_timings(a) == summary_less_timings(b));
+  const auto ha = datasets(a / "results.h5"), hb = datasets(b / "results.h5");
+  CHECK(ha.size() > 20);  // macro columns, frames, bodies
+  CHECK(ha == hb);
+  CHECK_FALSE(fs::exists(b / "checkpoint.bin"));
+  CHECK_FALSE(fs::exists(b / "frames"));
+}
+
+TEST_CASE("a stop signal leaves a checkpoint and exit 130, and a changed config starts over", "[checkpoint]") {
+  const fs::path d = test::scratch("checkpoint", "stop");
+  Json c = checkpointed_run(1000000);  // no checkpoint but the one the signal asks for
+  std::ofstream(d / "run.json") << c.dump(2);
+  const pid_t pid = test::start_granlab({"run", "-q", "run.json", "-o", "out"}, d, d / "err.txt");
+  // wait until the shearing has begun (its first frame is spooled)
+  for (int k = 0; k < 600 && !fs::exists(d / "out" / "run.partial" / "frames" / "000000.h5"); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  kill(pid, SIGTERM);
+  const test::CliResult stopped = test::wait_granlab(pid, d / "err.txt");
+  INFO(stopped.err);
+  CHECK(stopped.status == 130);
+  CHECK(stopped.err.find("with a checkpoint") != std::string::npos);
+  REQUIRE(fs::exists(d / "out" / "run.partial" / "checkpoint.bin"));
+  // another config: the checkpoint is not this run's
+  c["description"] = "changed";
+  std::ofstream(d / "run.json") << c.dump(2);
+  const test::CliResult again = test::granlab_cli({"run", "-q", "run.json", "-o", "out"}, d);
+  CHECK(again.status == 0);
+  CHECK(again.err.find("is of another config: starting over") != std::string::npos);
+  CHECK(fs::exists(d / "out" / "run" / "summary.json"));
+}
