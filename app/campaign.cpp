@@ -59,6 +59,81 @@ bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
   return false;
 }
 
+// The key of a run's preparation: its config less the shear stage (the last) and what
+// does not reach the specimen before it (names, frames, checkpoints); empty when the run
+// has no shear stage last.
+std::string preparation_key(const CampaignRun& r) {
+  if (r.def.stages.empty() || !std::holds_alternative<ShearDef>(r.def.stages.back())) return {};
+  Json c = r.config;
+  for (const char* k : {"name", "description", "sweep"}) c.erase(k);
+  c["stages"].erase(c["stages"].size() - 1);
+  if (c.contains("output")) {
+    const Json every = c["output"].value("record_every", Json(OutputDef{}.record_every));
+    c["output"] = {{"record_every", every}};
+  }
+  return text_hash(c.dump());
+}
+
+// Runs the tasks, `jobs` at a time: in this process one after the other when
+// `in_process`, else one forked process each (always forked when the campaign forks at
+// all: a process forked after its parent ran OpenMP threads can hang in them). A SIGTERM or SIGINT to the runner is passed on to its
+// processes, which stop with a checkpoint; the runner waits for them and starts no more.
+// Returns the worst status.
+int run_pool(const std::vector<std::function<int()>>& tasks, int jobs, bool in_process, std::atomic<int>* active) {
+  int status = 0;
+  if (in_process) {
+    for (const auto& t : tasks) status = std::max(status, t());
+    return status;
+  }
+  size_t next = 0;
+  int running = 0;
+  std::fflush(nullptr);
+  const pid_t runner = getpid();
+  std::set<pid_t> children;
+  runner_stop.store(0);
+  struct sigaction a {}, old_term {}, old_int {};
+  a.sa_handler = [](int signo) { runner_stop.store(signo); };
+  sigemptyset(&a.sa_mask);
+  sigaction(SIGTERM, &a, &old_term);
+  sigaction(SIGINT, &a, &old_int);
+  bool passed_on = false;
+  while ((next < tasks.size() && runner_stop.load() == 0) || running > 0) {
+    if (runner_stop.load() != 0 && !passed_on) {
+      for (pid_t c : children) kill(c, SIGTERM);
+      passed_on = true;
+    }
+    while (running < jobs && next < tasks.size() && runner_stop.load() == 0) {
+      const std::function<int()>& task = tasks[next++];
+      active->fetch_add(1);
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error("cannot start a process for a run");
+      if (pid == 0) {
+        sigaction(SIGTERM, &old_term, nullptr);
+        sigaction(SIGINT, &old_int, nullptr);
+        // a run dies with its runner, however the runner ends
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != runner) _exit(1);
+        const int rc = task();
+        std::fflush(nullptr);
+        _exit(rc);
+      }
+      ++running;
+      children.insert(pid);
+    }
+    int wstatus = 0;
+    const pid_t done = wait(&wstatus);
+    if (done > 0) {
+      children.erase(done);
+      --running;
+      active->fetch_sub(1);
+      status = std::max(status, WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 1);
+    }
+  }
+  sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGINT, &old_int, nullptr);
+  return runner_stop.load() != 0 ? std::max(status, kInterruptedStatus) : status;
+}
+
 }  // namespace
 
 std::vector<CampaignRun> expand_campaign(const Json& campaign) {
@@ -153,6 +228,41 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   auto* active = new (shared) std::atomic<int>(0);
   auto share_cores = [&] { omp_set_num_threads(std::max(1, cores / std::max(1, active->load()))); };
 
+  // Runs that differ only in their shear stage share one preparation: it runs once into
+  // DIR/.prepared/KEY (the state at the shear stage's start, with its records), and each
+  // of them starts from there, bit for bit as if it had prepared its own specimen.
+  std::map<std::string, std::vector<const CampaignRun*>> groups;
+  for (const CampaignRun* r : todo) {
+    const std::string key = opt.share_preparation ? preparation_key(*r) : std::string();
+    if (!key.empty()) groups[key].push_back(r);
+  }
+  std::map<const CampaignRun*, PreparedSpecimen> prepared;
+  std::vector<std::function<int()>> preparations;
+  const fs::path prepared_root = fs::path(dir) / ".prepared";
+  for (const auto& [key, members] : groups) {
+    const PreparedSpecimen p{(prepared_root / key).string(), key};
+    // one run alone prepares its own, unless an earlier campaign here left its specimen
+    if (members.size() < 2 && !fs::exists(fs::path(p.dir) / kPreparedFile)) continue;
+    for (const CampaignRun* r : members) prepared[r] = p;
+    if (fs::exists(fs::path(p.dir) / kPreparedFile)) continue;
+    const CampaignRun* first = members.front();
+    preparations.push_back([&, first, p]() -> int {
+      omp_set_num_threads(std::max(1, cores / jobs));
+      try {
+        prepare_to_folder(first->def, first->config, p, single ? std::function<void()>() : share_cores);
+        return 0;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "\ngranlab: the preparation shared by %zu runs (%s) failed: %s\n", members.size(),
+                     first->name.c_str(), e.what());
+        return 1;
+      }
+    });
+  }
+  if (!preparations.empty()) {
+    open_collection_folder(prepared_root, "prepared specimens");
+    if (opt.log_runs) std::fprintf(stderr, "granlab: %zu preparation(s) shared by their runs first\n", preparations.size());
+  }
+
   auto run_one = [&](const CampaignRun& r, int threads) -> int {
     omp_set_num_threads(threads);
     auto progress = [&](const Progress& p) {
@@ -162,9 +272,11 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
                    r.name.c_str(), p.stage.c_str(), p.eps_a, p.sigma_ratio, p.steps_per_s, eta);
     };
     try {
+      const auto from = prepared.find(&r);
       const RunSummary s = run_to_folder(r.def, r.config, (fs::path(dir) / r.name).string(),
                                          opt.progress ? progress : std::function<void(const Progress&)>(),
-                                         single ? std::function<void()>() : share_cores);
+                                         single ? std::function<void()>() : share_cores,
+                                         from == prepared.end() ? nullptr : &from->second);
       if (opt.progress && single) std::fputc('\n', stderr);
       if (opt.log_runs) std::fprintf(stderr, "granlab: %s done: e0 %.3f, phi_max %.2f deg at eps_a %.3f, psi_max %.2f deg, I %.2g, kappa %.3g, %ld steps in %.1f s\n",
                    r.name.c_str(), s.e0, s.phi_max_deg, s.eps_a_at_peak, s.psi_max_deg, s.inertial_number, s.kappa, s.steps, s.wall_seconds);
@@ -189,64 +301,14 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     }
   };
 
-  int status = 0;
-  if (single) {
-    for (const CampaignRun* r : todo) status = std::max(status, run_one(*r, cores));
-    munmap(shared, sizeof(std::atomic<int>));
-    return status;
+  int status = run_pool(preparations, std::min<int>(jobs, std::max<int>(1, preparations.size())), single, active);
+  if (status < kInterruptedStatus) {
+    std::vector<std::function<int()>> tasks;
+    for (const CampaignRun* r : todo) tasks.push_back([&, r] { return run_one(*r, single ? cores : std::max(1, cores / jobs)); });
+    status = std::max(status, run_pool(tasks, jobs, single, active));
   }
-  // one process per run, `jobs` at a time, the cores shared between them. A SIGTERM or
-  // SIGINT to the runner is passed on to its runs, which stop with a checkpoint; the
-  // runner waits for them and starts no more.
-  size_t next = 0;
-  int running = 0;
-  std::fflush(nullptr);
-  const pid_t runner = getpid();
-  std::set<pid_t> children;
-  runner_stop.store(0);
-  struct sigaction a {}, old_term {}, old_int {};
-  a.sa_handler = [](int signo) { runner_stop.store(signo); };
-  sigemptyset(&a.sa_mask);
-  sigaction(SIGTERM, &a, &old_term);
-  sigaction(SIGINT, &a, &old_int);
-  bool passed_on = false;
-  while ((next < todo.size() && runner_stop.load() == 0) || running > 0) {
-    if (runner_stop.load() != 0 && !passed_on) {
-      for (pid_t c : children) kill(c, SIGTERM);
-      passed_on = true;
-    }
-    while (running < jobs && next < todo.size() && runner_stop.load() == 0) {
-      const CampaignRun* r = todo[next++];
-      active->fetch_add(1);
-      const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error("cannot start a process for " + r->name);
-      if (pid == 0) {
-        sigaction(SIGTERM, &old_term, nullptr);
-        sigaction(SIGINT, &old_int, nullptr);
-        // a run dies with its runner, however the runner ends
-        prctl(PR_SET_PDEATHSIG, SIGKILL);
-        if (getppid() != runner) _exit(1);
-        const int rc = run_one(*r, std::max(1, cores / jobs));
-        std::fflush(nullptr);
-        _exit(rc);
-      }
-      ++running;
-      children.insert(pid);
-    }
-    int wstatus = 0;
-    const pid_t done = wait(&wstatus);
-    if (done > 0) {
-      children.erase(done);
-      --running;
-      active->fetch_sub(1);
-      const int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 1;
-      status = std::max(status, rc);
-    }
-  }
-  sigaction(SIGTERM, &old_term, nullptr);
-  sigaction(SIGINT, &old_int, nullptr);
   munmap(shared, sizeof(std::atomic<int>));
-  return runner_stop.load() != 0 ? std::max(status, kInterruptedStatus) : status;
+  return status;
 }
 
 }  // namespace granlab

@@ -33,6 +33,7 @@ struct CampaignOptions {
   bool force = false;      // rerun complete runs too
   bool timers = false;     // print each run's time per phase of the step
   bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
+  bool share_preparation = true;  // runs that differ only in their shear stage prepare once
 };
 
 // The status of a campaign or run stopped by SIGTERM or SIGINT, its runs' checkpoints kept.

@@ -80,26 +80,6 @@ void get_records(StateReader& in, Records& r, ResultsFile& h5) {
   h5.keep_frames(frames, in.get<bool>());
 }
 
-// The checkpoint's bytes when DIR.partial holds one of this config by this build (else
-// empty, and `why` says why not when there was one).
-std::string resumable(const fs::path& partial, const std::string& config_text, std::string& why) {
-  const fs::path file = partial / kCheckpointFile;
-  if (!written_by_granlab(partial) || !fs::is_regular_file(file)) return {};
-  std::ifstream in(file, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  try {
-    StateReader head(bytes);
-    std::string magic, hash, version;
-    head.get(magic), head.get(hash), head.get(version);
-    if (magic != kCheckpointMagic) why = "is not a checkpoint";
-    else if (hash != text_hash(config_text)) why = "is of another config";
-    else if (version != GRANLAB_VERSION) why = "was written by granlab " + version;
-  } catch (const std::exception&) {
-    why = "is truncated";
-  }
-  return why.empty() ? bytes : std::string();
-}
-
 void write_file_atomically(const fs::path& file, const std::string& bytes) {
   const fs::path tmp = file.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -119,106 +99,211 @@ void write_file_atomically(const fs::path& file, const std::string& bytes) {
   fs::rename(tmp, file);
 }
 
+
+// The records, frames and checkpoints of one run as it goes, into its DIR.partial.
+class RunWriter {
+ public:
+  RunWriter(const RunDef& def, const std::string& config_text, const fs::path& partial)
+      : def_(def), config_text_(config_text), partial_(partial),
+        h5_((partial / "results.h5").string(), config_text, GRANLAB_VERSION, (partial / "frames").string()) {}
+  ~RunWriter() {
+    if (csv_) std::fclose(csv_);
+  }
+
+  // A new macro.csv with its header.
+  void start_csv() {
+    csv_ = std::fopen((partial_ / "macro.csv").c_str(), "w");
+    if (!csv_) throw std::runtime_error("cannot write " + (partial_ / "macro.csv").string());
+    std::fputs("step,time,stage", csv_);
+    for (size_t c = 2; c < macro_columns().size(); ++c) std::fprintf(csv_, ",%s", macro_columns()[c].c_str());
+    std::fputc('\n', csv_);
+  }
+  // From a checkpoint's bytes (its header read by the caller): the records, macro.csv
+  // cut back to their length, the later frames dropped. Returns the lab's state.
+  void continue_from(StateReader& in) {
+    get_records(in, records_, h5_);
+    fs::resize_file(partial_ / "macro.csv", records_.csv_bytes);
+    // "r+" and a seek, not "a": ftell of a stream opened to append need not say where its end is
+    csv_ = std::fopen((partial_ / "macro.csv").c_str(), "r+");
+    if (!csv_ || std::fseek(csv_, 0, SEEK_END) != 0) throw std::runtime_error("cannot write " + (partial_ / "macro.csv").string());
+  }
+  RunCallbacks callbacks(const std::function<void(const Progress&)>& progress, const std::function<void()>& tick) {
+    RunCallbacks cb;
+    cb.record = [this](const MacroRow& r) {
+      const std::vector<double> v = macro_values(r.state);
+      std::string label = stage_label(def_.stages[r.stage]);
+      std::replace(label.begin(), label.end(), ' ', '_');
+      std::fprintf(csv_, "%llu,%.10g,%s", static_cast<unsigned long long>(v[0]), v[1], label.c_str());
+      for (size_t c = 2; c < v.size(); ++c) std::fprintf(csv_, ",%.10g", v[c]);
+      std::fputc('\n', csv_);
+      records_.rows.push_back(v);
+      records_.stages.push_back(r.stage);
+    };
+    cb.frame = [this](const World& w) { h5_.write_frame(w); };
+    cb.shear_start = [this](const World& w) { h5_.write_shear_start(w); };
+    cb.progress = progress;
+    cb.tick = tick;
+    // checkpoints: every checkpoint_steps steps, or checkpoint_seconds of wall time
+    // (the clock read every 64 pause points), and at a stop signal
+    cb.pause = [this](const Bench& b, long next_step, bool restart_stage) {
+      if (first_) last_step_ = b.w.step_count, first_ = false;
+      const bool stop = stop_signal.load() != 0;
+      bool due = stop;
+      if (!due && def_.output.checkpoint_steps > 0)
+        due = b.w.step_count - last_step_ >= static_cast<uint64_t>(def_.output.checkpoint_steps);
+      else if (!due && ++calls_ % 64 == 0)
+        due = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_time_).count() >=
+              def_.output.checkpoint_seconds;
+      if (!due) return false;
+      save(partial_ / kCheckpointFile, text_hash(config_text_), b, next_step, restart_stage);
+      last_step_ = b.w.step_count;
+      last_time_ = std::chrono::steady_clock::now();
+      return stop;
+    };
+    return cb;
+  }
+  // The state into `file` (written to .tmp and renamed), its header naming `identity`.
+  void save(const fs::path& file, const std::string& identity, const Bench& b, long next_step, bool restart_stage) {
+    std::fflush(csv_);
+    records_.csv_bytes = static_cast<uint64_t>(std::ftell(csv_));
+    StateWriter out;
+    out.put(std::string(kCheckpointMagic)), out.put(identity), out.put(std::string(GRANLAB_VERSION));
+    put_records(out, records_, h5_);
+    save_run_state(out, b, next_step, restart_stage);
+    write_file_atomically(file, out.bytes());
+  }
+  // results.h5 and results.xmf, whole; the checkpoint removed.
+  void finish() {
+    h5_.write_macro(macro_columns(), records_.rows, records_.stages);
+    h5_.write_xdmf((partial_ / "results.xmf").string(), "results.h5");
+    h5_.close();
+    std::fclose(csv_);
+    csv_ = nullptr;
+    fs::remove(partial_ / kCheckpointFile);
+  }
+  void close_csv() {
+    if (csv_) std::fclose(csv_);
+    csv_ = nullptr;
+  }
+
+ private:
+  const RunDef& def_;
+  const std::string& config_text_;
+  fs::path partial_;
+  ResultsFile h5_;
+  std::FILE* csv_ = nullptr;
+  Records records_;
+  uint64_t last_step_ = 0;
+  std::chrono::steady_clock::time_point last_time_ = std::chrono::steady_clock::now();
+  long calls_ = 0;
+  bool first_ = true;
+};
+
+// The bytes of a checkpoint file when its header names `identity` and this build (else
+// empty, and `why` says why not when there was a file).
+std::string checkpoint_bytes(const fs::path& file, const std::string& identity, std::string& why) {
+  if (!fs::is_regular_file(file)) return {};
+  std::ifstream in(file, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    StateReader head(bytes);
+    std::string magic, id, version;
+    head.get(magic), head.get(id), head.get(version);
+    if (magic != kCheckpointMagic) why = "is not a checkpoint";
+    else if (id != identity) why = "is of another config";
+    else if (version != GRANLAB_VERSION) why = "was written by granlab " + version;
+  } catch (const std::exception&) {
+    why = "is truncated";
+  }
+  return why.empty() ? bytes : std::string();
+}
+
+// A reader past a checkpoint's header.
+StateReader past_header(const std::string& bytes) {
+  StateReader in(bytes);
+  std::string skip;
+  in.get(skip), in.get(skip), in.get(skip);
+  return in;
+}
+
 }  // namespace
 
+void prepare_to_folder(const RunDef& def, const Json& config, const PreparedSpecimen& p,
+                       const std::function<void()>& tick) {
+  const fs::path final_dir = output_path(p.dir);
+  const fs::path partial = begin_output(final_dir, "prepared specimen");
+  const std::string config_text = config.dump();
+  std::ofstream(partial / "config.json") << config.dump(2) << '\n';
+  try {
+    RunWriter writer(def, config_text, partial);
+    writer.start_csv();
+    RunCallbacks cb = writer.callbacks({}, tick);
+    cb.pause = {};
+    cb.before_stage = [&](const Bench& b) {
+      if (!std::holds_alternative<ShearDef>(def.stages[b.stage])) return false;
+      writer.save(partial / kPreparedFile, p.key, b, 0, false);
+      return true;
+    };
+    Specimen sp = build_specimen(def);
+    try {
+      run_stages(def, sp, cb);
+      throw std::runtime_error("a shared preparation needs a shear stage");
+    } catch (const RunInterrupted&) {
+      // stopped at the shear stage's start, its state saved
+    }
+    writer.close_csv();
+    fs::remove_all(partial / "frames");
+  } catch (...) {
+    fail_output(partial, final_dir);
+    throw;
+  }
+  commit_output(partial, final_dir);
+}
+
 RunSummary run_to_folder(const RunDef& def, const Json& config, const std::string& dir,
-                         const std::function<void(const Progress&)>& progress, const std::function<void()>& tick) {
+                         const std::function<void(const Progress&)>& progress, const std::function<void()>& tick,
+                         const PreparedSpecimen* from) {
   const fs::path final_dir = output_path(dir);
   const fs::path partial_dir = final_dir.string() + ".partial";
   const std::string config_text = config.dump();
   std::string why;
-  const std::string checkpoint = resumable(partial_dir, config_text, why);
-  if (!why.empty()) std::fprintf(stderr, "granlab: %s/%s %s: starting over\n", partial_dir.c_str(), kCheckpointFile, why.c_str());
+  std::string checkpoint =
+      written_by_granlab(partial_dir) ? checkpoint_bytes(partial_dir / kCheckpointFile, text_hash(config_text), why) : "";
+  if (!why.empty())
+    std::fprintf(stderr, "granlab: %s/%s %s: starting over\n", partial_dir.c_str(), kCheckpointFile, why.c_str());
   const bool resume = !checkpoint.empty();
   const fs::path partial = resume ? partial_dir : begin_output(final_dir, "run");
-  Records records;
-  std::FILE* csv = nullptr;
-  if (!resume) {
-    std::ofstream(partial / "config.json") << config.dump(2) << '\n';
-    csv = std::fopen((partial / "macro.csv").c_str(), "w");
-    if (!csv) throw std::runtime_error("cannot write " + (partial / "macro.csv").string());
-    std::fputs("step,time,stage", csv);
-    for (size_t c = 2; c < macro_columns().size(); ++c) std::fprintf(csv, ",%s", macro_columns()[c].c_str());
-    std::fputc('\n', csv);
+  if (!resume) std::ofstream(partial / "config.json") << config.dump(2) << '\n';
+  if (!resume && from) {
+    // the shared preparation's state and records, as this run's own checkpoint at its shear stage
+    std::string not_it;
+    checkpoint = checkpoint_bytes(fs::path(from->dir) / kPreparedFile, from->key, not_it);
+    if (checkpoint.empty()) throw std::runtime_error("the prepared specimen " + from->dir + " " + (not_it.empty() ? "is missing" : not_it));
+    fs::copy_file(fs::path(from->dir) / "macro.csv", partial / "macro.csv");
   }
   const StopHandlers stop_handlers;
   stop_signal.store(0);
   RunSummary sum;
   try {
-    ResultsFile h5((partial / "results.h5").string(), config_text, GRANLAB_VERSION, (partial / "frames").string());
-    std::optional<StateReader> state;
-    if (resume) {
-      state.emplace(checkpoint);
-      std::string skip;
-      state->get(skip), state->get(skip), state->get(skip);
-      get_records(*state, records, h5);
-      // the records after the checkpoint are written again
-      fs::resize_file(partial / "macro.csv", records.csv_bytes);
-      // "r+" and a seek, not "a": ftell of a stream opened to append need not say where its end is
-      csv = std::fopen((partial / "macro.csv").c_str(), "r+");
-      if (!csv || std::fseek(csv, 0, SEEK_END) != 0) throw std::runtime_error("cannot write " + (partial / "macro.csv").string());
-    }
-    RunCallbacks cb;
-    cb.record = [&](const MacroRow& r) {
-      const std::vector<double> v = macro_values(r.state);
-      std::string label = stage_label(def.stages[r.stage]);
-      std::replace(label.begin(), label.end(), ' ', '_');
-      std::fprintf(csv, "%llu,%.10g,%s", static_cast<unsigned long long>(v[0]), v[1], label.c_str());
-      for (size_t c = 2; c < v.size(); ++c) std::fprintf(csv, ",%.10g", v[c]);
-      std::fputc('\n', csv);
-      records.rows.push_back(v);
-      records.stages.push_back(r.stage);
-    };
-    cb.frame = [&](const World& w) { h5.write_frame(w); };
-    cb.shear_start = [&](const World& w) { h5.write_shear_start(w); };
-    cb.progress = progress;
-    cb.tick = tick;
-    // checkpoints: every checkpoint_steps steps, or checkpoint_seconds of wall time
-    // (the clock read every 64 pause points), and at a stop signal
-    uint64_t last_step = 0;
-    auto last_time = std::chrono::steady_clock::now();
-    long calls = 0;
-    bool first = true;
-    cb.pause = [&](const Bench& b, long next_step, bool restart_stage) {
-      if (first) last_step = b.w.step_count, first = false;
-      const bool stop = stop_signal.load() != 0;
-      bool due = stop;
-      if (!due && def.output.checkpoint_steps > 0)
-        due = b.w.step_count - last_step >= static_cast<uint64_t>(def.output.checkpoint_steps);
-      else if (!due && ++calls % 64 == 0)
-        due = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_time).count() >= def.output.checkpoint_seconds;
-      if (!due) return false;
-      std::fflush(csv);
-      records.csv_bytes = static_cast<uint64_t>(std::ftell(csv));
-      StateWriter out;
-      out.put(std::string(kCheckpointMagic)), out.put(text_hash(config_text)), out.put(std::string(GRANLAB_VERSION));
-      put_records(out, records, h5);
-      save_run_state(out, b, next_step, restart_stage);
-      write_file_atomically(partial / kCheckpointFile, out.bytes());
-      last_step = b.w.step_count;
-      last_time = std::chrono::steady_clock::now();
-      return stop;
-    };
-    if (resume) {
+    RunWriter writer(def, config_text, partial);
+    const RunCallbacks cb = writer.callbacks(progress, tick);
+    if (!checkpoint.empty()) {
+      StateReader in = past_header(checkpoint);
+      writer.continue_from(in);
       Specimen sp;
-      sum = resume_stages(def, sp, cb, *state);
+      sum = resume_stages(def, sp, cb, in);
     } else {
+      writer.start_csv();
       Specimen sp = build_specimen(def);
       sum = run_stages(def, sp, cb);
     }
-    h5.write_macro(macro_columns(), records.rows, records.stages);
-    h5.write_xdmf((partial / "results.xmf").string(), "results.h5");
-    h5.close();
+    writer.finish();
   } catch (const RunInterrupted&) {
-    if (csv) std::fclose(csv);
     throw;  // DIR.partial stays, with its checkpoint: the next run continues from it
   } catch (...) {
-    if (csv) std::fclose(csv);
     fail_output(partial, final_dir);
     throw;
   }
-  std::fclose(csv);
-  fs::remove(partial / kCheckpointFile);
   Json s = {{"e0", sum.e0},
             {"phi_max_deg", sum.phi_max_deg},
             {"eps_a_at_peak", sum.eps_a_at_peak},

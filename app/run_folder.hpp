@@ -21,9 +21,24 @@
 
 namespace granlab {
 
-// `progress` and `tick` as in RunCallbacks (lab/run.hpp).
+// A prepared specimen shared by runs that differ only in their shear stage: DIR holds
+// kPreparedFile (the state at the shear stage's start, a checkpoint named by `key`) and
+// macro.csv (the preparation's records).
+struct PreparedSpecimen {
+  std::string dir;
+  std::string key;
+};
+inline constexpr const char* kPreparedFile = "prepared.bin";
+
+// Runs the stages before the shear stage and saves the specimen there into p.dir.
+void prepare_to_folder(const RunDef& def, const Json& config, const PreparedSpecimen& p,
+                       const std::function<void()>& tick = {});
+
+// `progress` and `tick` as in RunCallbacks (lab/run.hpp). `from`: start from that
+// prepared specimen (unless DIR.partial holds a checkpoint of this run); the run is the
+// same, bit for bit, as one that prepared its own.
 RunSummary run_to_folder(const RunDef& def, const Json& config, const std::string& dir,
                          const std::function<void(const Progress&)>& progress,
-                         const std::function<void()>& tick = {});
+                         const std::function<void()>& tick = {}, const PreparedSpecimen* from = nullptr);
 
 }  // namespace granlab

@@ -12,6 +12,7 @@ RunSummary run_from(Bench& bench, bool resumed) {
       bench.state = StageState{};
       // the shear stage records its first row after taking its new reference
       if (!std::holds_alternative<ShearDef>(stage)) bench.record();
+      if (bench.cb.before_stage && bench.cb.before_stage(bench)) throw RunInterrupted("stopped before a stage");
     }
     resumed = false;
     std::visit([&](const auto& s) { run_stage(bench, s); }, stage);

@@ -66,6 +66,10 @@ struct RunCallbacks {
   // stage's next): may write a checkpoint (lab/checkpoint.hpp); true stops the run there
   // (run_stages throws RunInterrupted).
   std::function<bool(const class Bench&, long next_step, bool restart_stage)> pause;
+  // Called as each stage starts (after its first record; not for a stage resumed from a
+  // checkpoint): true stops the run there (RunInterrupted); a checkpoint taken then
+  // starts that stage.
+  std::function<bool(const class Bench&)> before_stage;
 };
 
 // Runs every stage, records macro rows and frames through the callbacks, returns the

@@ -174,3 +174,33 @@ TEST_CASE("a stop signal leaves a checkpoint and exit 130, and a changed config 
   CHECK(again.err.find("is of another config: starting over") != std::string::npos);
   CHECK(fs::exists(d / "out" / "run" / "summary.json"));
 }
+
+TEST_CASE("runs that differ only in their shear stage prepare once and give the bytes of runs that prepared alone",
+          "[checkpoint][campaign]") {
+  const fs::path d = test::scratch("checkpoint", "shared");
+  Json c = test::small_run(R"({"type": "shear", "path": "true_triaxial", "b": 0.5, "axial_strain": 0.01})");
+  c["output"]["frames"] = 2;
+  Json sweep = c, first = c, second = c;
+  sweep["sweep"] = {{"/stages/3/b", {0.25, 0.75}}};
+  first["sweep"] = {{"/stages/3/b", {0.25}}};
+  second["sweep"] = {{"/stages/3/b", {0.75}}};
+  std::ofstream(d / "sweep.json") << sweep.dump();
+  std::ofstream(d / "first.json") << first.dump();
+  std::ofstream(d / "second.json") << second.dump();
+  const test::CliResult shared = test::granlab_cli({"run", "sweep.json", "-o", "shared"}, d);
+  INFO(shared.err);
+  REQUIRE(shared.status == 0);
+  CHECK(shared.err.find("1 preparation(s) shared") != std::string::npos);
+  // each alone: a campaign of one run prepares its own specimen
+  REQUIRE(test::granlab_cli({"run", "-q", "first.json", "-o", "alone"}, d).status == 0);
+  REQUIRE(test::granlab_cli({"run", "-q", "second.json", "-o", "alone"}, d).status == 0);
+  CHECK_FALSE(fs::exists(d / "alone" / ".prepared"));
+  for (const char* run : {"b=0.25", "b=0.75"}) {
+    INFO(run);
+    const fs::path a = d / "shared" / run, b = d / "alone" / run;
+    CHECK(test::read_text(a / "macro.csv") == test::read_text(b / "macro.csv"));
+    CHECK(summary_less_timings(a) == summary_less_timings(b));
+    CHECK(datasets(a / "results.h5") == datasets(b / "results.h5"));
+  }
+  CHECK(test::read_text(d / "shared" / "b=0.25" / "macro.csv") != test::read_text(d / "shared" / "b=0.75" / "macro.csv"));
+}
