@@ -143,20 +143,21 @@ class RunWriter {
     cb.shear_start = [this](const World& w) { h5_.write_shear_start(w); };
     cb.progress = progress;
     cb.tick = tick;
-    // checkpoints: every checkpoint_steps steps, or checkpoint_seconds of wall time
-    // (the clock read every 64 pause points), and at a stop signal
+    // checkpoints: every checkpoint_steps steps (pause points: a step of the specimen or
+    // of a prepare stage's trial), or checkpoint_seconds of wall time (the clock read
+    // every 64 pause points), and at a stop signal
     cb.pause = [this](const Bench& b, long next_step, bool restart_stage) {
-      if (first_) last_step_ = b.w.step_count, first_ = false;
       const bool stop = stop_signal.load() != 0;
       bool due = stop;
+      ++calls_;
       if (!due && def_.output.checkpoint_steps > 0)
-        due = b.w.step_count - last_step_ >= static_cast<uint64_t>(def_.output.checkpoint_steps);
-      else if (!due && ++calls_ % 64 == 0)
+        due = calls_ - last_call_ >= def_.output.checkpoint_steps;
+      else if (!due && calls_ % 64 == 0)
         due = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_time_).count() >=
               def_.output.checkpoint_seconds;
       if (!due) return false;
       save(partial_ / kCheckpointFile, text_hash(config_text_), b, next_step, restart_stage);
-      last_step_ = b.w.step_count;
+      last_call_ = calls_;
       last_time_ = std::chrono::steady_clock::now();
       return stop;
     };
@@ -193,10 +194,8 @@ class RunWriter {
   ResultsFile h5_;
   std::FILE* csv_ = nullptr;
   Records records_;
-  uint64_t last_step_ = 0;
   std::chrono::steady_clock::time_point last_time_ = std::chrono::steady_clock::now();
-  long calls_ = 0;
-  bool first_ = true;
+  long calls_ = 0, last_call_ = 0;  // pause points in this session, and at the last checkpoint
 };
 
 // The bytes of a checkpoint file when its header names `identity` and this build (else

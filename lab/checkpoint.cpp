@@ -12,6 +12,14 @@ void put_stage_state(StateWriter& out, const StageState& st) {
   if (st.membrane) st.membrane->save(out);
   out.put(st.next_frame), out.put(st.i_sum), out.put(st.i_count), out.put(st.rows), out.put(st.sig_sum);
   out.put(st.sig_count);
+  const PrepareState& p = st.prepare;
+  out.put(p.lo), out.put(p.hi), out.put(p.e_lo), out.put(p.e_hi), out.put(p.have_lo), out.put(p.have_hi);
+  out.put(p.trials), out.put(p.best_e), out.put(p.best_mu), out.put(p.in_trial), out.put(p.purpose), out.put(p.mu);
+  out.put(p.phase), out.put(p.phase_begun), out.put(p.k), out.put(p.saved), out.put(p.axes);
+  for (const std::optional<World>* w : {&st.trial, &st.best}) {
+    out.put(w->has_value());
+    if (*w) (*w)->save(out);
+  }
 }
 
 void get_stage_state(StateReader& in, StageState& st) {
@@ -19,6 +27,12 @@ void get_stage_state(StateReader& in, StageState& st) {
   if (in.get<bool>()) st.membrane.emplace(PressureMembrane::load(in));
   in.get(st.next_frame), in.get(st.i_sum), in.get(st.i_count), in.get(st.rows), in.get(st.sig_sum);
   in.get(st.sig_count);
+  PrepareState& p = st.prepare;
+  in.get(p.lo), in.get(p.hi), in.get(p.e_lo), in.get(p.e_hi), in.get(p.have_lo), in.get(p.have_hi);
+  in.get(p.trials), in.get(p.best_e), in.get(p.best_mu), in.get(p.in_trial), in.get(p.purpose), in.get(p.mu);
+  in.get(p.phase), in.get(p.phase_begun), in.get(p.k), in.get(p.saved), in.get(p.axes);
+  for (std::optional<World>* w : {&st.trial, &st.best})
+    if (in.get<bool>()) w->emplace().load(in);
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 namespace granlab {
 
 // Format of the bytes; raise it with any change of what is written.
-inline constexpr uint32_t kCheckpointFormat = 1;
+inline constexpr uint32_t kCheckpointFormat = 2;
 
 // The state at a pause point: `next_step` is the stage's next step; `restart_stage`: the
 // stage is to start over (its own state is not kept; a prepare stage's trials).

@@ -154,58 +154,87 @@ void run_stage(Bench& b, const CompactionDef& s) {
 
 // Bisection on the compaction friction: each trial compacts a copy of the loose specimen
 // to the stress and consolidates it there (to 1 % of the stress, unbalanced force index
-// 0.02); the looser the more friction.
+// 0.02); the looser the more friction. The specimen itself stays the loose one until the
+// end; the bisection and the trial in progress are in b.state (a checkpoint keeps them).
 void run_stage(Bench& b, const PrepareDef& s) {
-  const World loose = b.w;
+  StageState& st = b.state;
+  PrepareState& p = st.prepare;
   b.rate_now = b.rate_at(s.rate, s.stress);
-  const double cap = b.consolidation_cap(s.stress);
+  const std::pair<double, double> range = s.friction.value_or(std::pair{0.0, b.def.material.friction});
+  if (!st.begun) {
+    st.begun = true;
+    st.speed_cap = b.consolidation_cap(s.stress);
+    p.lo = range.first, p.hi = range.second;
+  }
   ConsolidationDef settle;
   settle.stress = s.stress;
   settle.tolerance = 0.01;
   settle.max_unbalanced = 0.02;
   settle.max_steps = s.max_steps;
-  const std::pair<double, double> range = s.friction.value_or(std::pair{0.0, b.def.material.friction});
-  World trial, best;
-  double best_e = -1, best_mu = 0;
-  // the trials run on copies: the specimen itself is the loose one until the end, so a
-  // pause in a trial is a pause at the stage's start
-  const StepHook pause_here = [&b](long) { b.pause(0, true); };
-  auto attempt = [&](double mu) {
-    trial = loose;
-    long k = 0;
-    std::vector<ContactParams> saved;
-    if (!compact_to(trial, b.box, s.stress, b.rate_now, mu, s.rolling_friction, s.max_steps, k, saved, false, pause_here))
-      b.fail("a trial compaction did not reach the stress within max_steps");
-    k = 0;
-    std::array<ServoAxis, 3> axes;
-    if (!consolidate_to(trial, b.box, settle, b.def.servo, cap, k, axes, false, pause_here))
+  const StepHook pause_here = [&b, &p](long k) {
+    p.k = k + 1;
+    b.pause(0);
+  };
+  // the trial p.mu, from where it stands; returns the void ratio it reaches
+  auto run_trial = [&]() {
+    World& trial = *st.trial;
+    if (p.phase == 0) {
+      long k = p.k;
+      const bool resumed = p.phase_begun;
+      p.phase_begun = true;
+      if (!compact_to(trial, b.box, s.stress, b.rate_now, p.mu, s.rolling_friction, s.max_steps, k, p.saved, resumed, pause_here))
+        b.fail("a trial compaction did not reach the stress within max_steps");
+      p.phase = 1, p.k = 0, p.phase_begun = false;
+    }
+    long k = p.k;
+    const bool resumed = p.phase_begun;
+    p.phase_begun = true;
+    if (!consolidate_to(trial, b.box, settle, b.def.servo, st.speed_cap, k, p.axes, resumed, pause_here))
       b.fail("a trial consolidation did not settle within max_steps");
     const double e = void_ratio(trial, b.box, b.sp.solid_volume);
-    if (best_e < 0 || std::abs(e - s.void_ratio) < std::abs(best_e - s.void_ratio)) {
-      best_e = e, best_mu = mu;
-      best = trial;
+    if (p.best_e < 0 || std::abs(e - s.void_ratio) < std::abs(p.best_e - s.void_ratio)) {
+      p.best_e = e, p.best_mu = p.mu;
+      st.best = trial;
     }
+    p.in_trial = false;
+    st.trial.reset();
     return e;
   };
-  double lo = range.first, hi = range.second;
-  const double e_lo = attempt(lo);
-  const double e_hi = std::abs(e_lo - s.void_ratio) <= s.tolerance ? e_lo : attempt(hi);
-  int trials = 2;
-  while (std::abs(best_e - s.void_ratio) > s.tolerance && trials < s.trials && s.void_ratio > e_lo &&
-         s.void_ratio < e_hi) {
-    const double mid = 0.5 * (lo + hi);
-    (attempt(mid) < s.void_ratio ? lo : hi) = mid;
-    ++trials;
+  auto start_trial = [&](int purpose, double mu) {
+    p.in_trial = true, p.purpose = purpose, p.mu = mu;
+    p.phase = 0, p.k = 0, p.phase_begun = false;
+    st.trial = b.w;
+  };
+  for (;;) {
+    if (p.in_trial) {
+      const int purpose = p.purpose;
+      const double mu = p.mu, e = run_trial();
+      if (purpose == 0) p.e_lo = e, p.have_lo = true;
+      if (purpose == 1) p.e_hi = e, p.have_hi = true;
+      if (purpose == 2) (e < s.void_ratio ? p.lo : p.hi) = mu, ++p.trials;
+    } else if (!p.have_lo) {
+      start_trial(0, p.lo);
+    } else if (!p.have_hi) {
+      if (std::abs(p.e_lo - s.void_ratio) <= s.tolerance)
+        p.e_hi = p.e_lo, p.have_hi = true;
+      else
+        start_trial(1, p.hi);
+    } else if (std::abs(p.best_e - s.void_ratio) > s.tolerance && p.trials < s.trials && s.void_ratio > p.e_lo &&
+               s.void_ratio < p.e_hi) {
+      start_trial(2, 0.5 * (p.lo + p.hi));
+    } else {
+      break;
+    }
   }
-  if (std::abs(best_e - s.void_ratio) > s.tolerance) {
+  if (std::abs(p.best_e - s.void_ratio) > s.tolerance) {
     char msg[320];
     std::snprintf(msg, sizeof msg, "e0 = %.4f is not reached within %.4f: compaction friction %.3g..%.3g gives e = %.4f..%.4f, the closest e = %.4f (friction %.4g) after %d trials",
-                  s.void_ratio, s.tolerance, range.first, range.second, e_lo, e_hi, best_e, best_mu, trials);
+                  s.void_ratio, s.tolerance, range.first, range.second, p.e_lo, p.e_hi, p.best_e, p.best_mu, p.trials);
     b.fail(msg);
   }
-  b.w = best;
-  b.sum.prepared_void_ratio = best_e;
-  b.sum.compaction_friction = best_mu;
+  b.w = *st.best;
+  b.sum.prepared_void_ratio = p.best_e;
+  b.sum.compaction_friction = p.best_mu;
   b.consolidation_stress = s.stress;
   b.rate_now = 0;
 }

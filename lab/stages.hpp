@@ -25,6 +25,23 @@ inline constexpr double kConsolidationCapInertial = 1e-3;
 // (0.5 %): the first records of shearing hold the walls' start-up.
 inline constexpr double kSettledStrain = 0.005;
 
+// A prepare stage's bisection on the compaction friction and its trial in progress (a
+// compaction, then a consolidation, of a copy of the loose specimen).
+struct PrepareState {
+  double lo = 0, hi = 0, e_lo = 0, e_hi = 0;  // the bracket and the void ratios at its ends
+  bool have_lo = false, have_hi = false;
+  int trials = 2;
+  double best_e = -1, best_mu = 0;  // the closest trial so far (StageState::best)
+  bool in_trial = false;
+  int purpose = 0;  // the trial is for: 0 the low end, 1 the high end, 2 the middle
+  double mu = 0;    // its compaction friction
+  int phase = 0;    // 0: compacting, 1: consolidating
+  bool phase_begun = false;
+  long k = 0;       // the next step of the phase
+  std::vector<ContactParams> saved;  // the trial's pair parameters while compacting
+  std::array<ServoAxis, 3> axes{ServoAxis{0}, ServoAxis{1}, ServoAxis{2}};
+};
+
 // Where the running stage is in its loop: what a checkpoint keeps of it besides the
 // world (lab/checkpoint.hpp). A stage resumed from it skips its set-up.
 struct StageState {
@@ -42,6 +59,9 @@ struct StageState {
   std::vector<MacroState> rows;  // the shearing's records
   Vec3 sig_sum = Vec3::Zero();   // wall stresses summed since the last record
   long sig_count = 0;
+  // prepare
+  PrepareState prepare;
+  std::optional<World> trial, best;
 };
 
 // A checkpoint asked the run to stop (RunCallbacks::pause returned true).

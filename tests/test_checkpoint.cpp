@@ -70,45 +70,10 @@ Json checkpointed_run(long every) {
   return c;
 }
 
-}  // namespace
-
-TEST_CASE("a world saved and loaded steps on bit for bit as the saved one", "[checkpoint]") {
-  RunDef def = test::small_run_def();
-  def.material.rolling_friction = 0.1;
-  Specimen sp = build_specimen(def);
-  run_stages(def, sp, {});
-  World& a = *sp.world;
-  for (Wall& w : a.walls) w.velocity = 1e-4 * w.normal_sign();  // the walls squeeze
-  for (int k = 0; k < 200; ++k) a.step();
-  StateWriter out;
-  a.save(out);
-  World b;
-  StateReader in(out.bytes());
-  b.load(in);
-  CHECK(in.done());
-  for (int k = 0; k < 2000; ++k) a.step(), b.step();
-  CHECK(a.step_count == b.step_count);
-  CHECK(a.rebuild_count == b.rebuild_count);
-  CHECK(a.rebuild_count > 1);
-  CHECK(same_bytes(a.position, b.position));
-  CHECK(same_bytes(a.orientation, b.orientation));
-  CHECK(same_bytes(a.velocity, b.velocity));
-  CHECK(same_bytes(a.ang_momentum, b.ang_momentum));
-  CHECK(same_bytes(a.pairs.records, b.pairs.records));
-  CHECK(same_bytes(a.pairs.couples, b.pairs.couples));
-  CHECK(same_bytes(a.wall_contacts.records, b.wall_contacts.records));
-  CHECK(std::memcmp(&a.energy, &b.energy, sizeof(Energy)) == 0);
-  // a truncated state is refused, not read past its end
-  const std::string cut = out.bytes().substr(0, out.bytes().size() / 2);
-  StateReader short_in(cut);
-  World c;
-  CHECK_THROWS_AS(c.load(short_in), std::runtime_error);
-}
-
-TEST_CASE("a run killed at random moments three times resumes to the bytes of one never interrupted, on 1 and 2 threads",
-          "[checkpoint]") {
-  const fs::path d = test::scratch("checkpoint", "kill");
-  std::ofstream(d / "run.json") << checkpointed_run(1500).dump(2);
+// Runs `config` in `d` never interrupted (2 threads), then killed three times at random
+// moments after a checkpoint (1, 2, 1 threads) and resumed (2 threads), and compares.
+void kill_three_times_and_compare(const fs::path& d, const Json& config) {
+  std::ofstream(d / "run.json") << config.dump(2);
   // the run never interrupted, on 2 threads
   REQUIRE(test::granlab_cli({"run", "-q", "-t", "2", "run.json", "-o", "reference"}, d).status == 0);
   const auto t0 = std::chrono::steady_clock::now();
@@ -150,6 +115,59 @@ TEST_CASE("a run killed at random moments three times resumes to the bytes of on
   CHECK(ha == hb);
   CHECK_FALSE(fs::exists(b / "checkpoint.bin"));
   CHECK_FALSE(fs::exists(b / "frames"));
+}
+
+
+}  // namespace
+
+TEST_CASE("a world saved and loaded steps on bit for bit as the saved one", "[checkpoint]") {
+  RunDef def = test::small_run_def();
+  def.material.rolling_friction = 0.1;
+  Specimen sp = build_specimen(def);
+  run_stages(def, sp, {});
+  World& a = *sp.world;
+  for (Wall& w : a.walls) w.velocity = 1e-4 * w.normal_sign();  // the walls squeeze
+  for (int k = 0; k < 200; ++k) a.step();
+  StateWriter out;
+  a.save(out);
+  World b;
+  StateReader in(out.bytes());
+  b.load(in);
+  CHECK(in.done());
+  for (int k = 0; k < 2000; ++k) a.step(), b.step();
+  CHECK(a.step_count == b.step_count);
+  CHECK(a.rebuild_count == b.rebuild_count);
+  CHECK(a.rebuild_count > 1);
+  CHECK(same_bytes(a.position, b.position));
+  CHECK(same_bytes(a.orientation, b.orientation));
+  CHECK(same_bytes(a.velocity, b.velocity));
+  CHECK(same_bytes(a.ang_momentum, b.ang_momentum));
+  CHECK(same_bytes(a.pairs.records, b.pairs.records));
+  CHECK(same_bytes(a.pairs.couples, b.pairs.couples));
+  CHECK(same_bytes(a.wall_contacts.records, b.wall_contacts.records));
+  CHECK(std::memcmp(&a.energy, &b.energy, sizeof(Energy)) == 0);
+  // a truncated state is refused, not read past its end
+  const std::string cut = out.bytes().substr(0, out.bytes().size() / 2);
+  StateReader short_in(cut);
+  World c;
+  CHECK_THROWS_AS(c.load(short_in), std::runtime_error);
+}
+
+TEST_CASE("a run killed at random moments three times resumes to the bytes of one never interrupted, on 1 and 2 threads",
+          "[checkpoint]") {
+  kill_three_times_and_compare(test::scratch("checkpoint", "kill"), checkpointed_run(1500));
+}
+
+TEST_CASE("a prepare stage killed in its trials resumes to the bytes of one never interrupted", "[checkpoint]") {
+  // the lab tests' spheres prepared to the middle of their void ratio range (0.868 to
+  // 0.891 between compaction friction 0 and 0.5: a bisection of a few trials), then
+  // sheared a little
+  Json c = test::small_run(R"({"type": "shear", "path": "triaxial_compression", "axial_strain": 0.005})");
+  c["stages"] = Json::array({Json{{"type", "prepare"}, {"void_ratio", 0.879}, {"stress", 1e5}, {"tolerance", 0.009},
+                                   {"inertial_number", 1e-2}, {"trials", 6}},
+                             c["stages"][3]});
+  c["output"]["checkpoint_every"] = {{"steps", 1500}};
+  kill_three_times_and_compare(test::scratch("checkpoint", "prepare"), c);
 }
 
 TEST_CASE("a stop signal leaves a checkpoint and exit 130, and a changed config starts over", "[checkpoint]") {

@@ -146,6 +146,21 @@ TEST_CASE("a misspelt key is refused with its path, in every reader", "[config]"
                       {"steps", 10}};
   SceneRun run;
   REQUIRE(error_of([&] { build_scene(scene, run); }).empty());
+  {
+    // what the scene leaves out is the structs' default: an undamped world (a scene is
+    // undamped unless it asks), no gravity, the skin of WorldSettings, the material's
+    // defaults, dt the default fraction of the critical step
+    const auto w = build_scene(scene, run);
+    CHECK(w->settings.damping == GlobalDamping::none);
+    CHECK(w->settings.damping_coefficient == 0);
+    CHECK(w->settings.gravity == Vec3::Zero());
+    CHECK(w->settings.skin == 0.1 * 0.001);
+    Material grain;
+    grain.name = "grain";
+    CHECK(w->materials[0] == grain);
+    CHECK(w->settings.dt == TimeStepDef{0.2, 0, false}.resolve(w->critical_time_step(1.0)));
+    CHECK(run.output_every == std::max(1L, run.steps / 100));
+  }
   for (const Case& k : std::vector<Case>{{"/stpes", "/stpes"},
                                          {"/materials/grain/kn_", "/materials/grain/kn_"},
                                          {"/bodies/0/velocty", "/bodies/0/velocty"},
