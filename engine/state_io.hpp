@@ -33,6 +33,11 @@ class StateWriter {
     put<uint64_t>(s.size());
     bytes_.append(s);
   }
+  // The same call for writing and reading: a field list written once serves both.
+  template <class T>
+  void field(const T& v) {
+    put(v);
+  }
   const std::string& bytes() const { return bytes_; }
 
  private:
@@ -71,6 +76,10 @@ class StateReader {
     T v;
     get(v);
     return v;
+  }
+  template <class T>
+  void field(T& v) {
+    get(v);
   }
   bool done() const { return at_ == bytes_.size(); }
 

@@ -294,6 +294,9 @@ class World {
   void check_health() const;
   void rebuild_list(ContactList& list, const std::vector<std::vector<uint64_t>>& keys, bool wall);
   double wall_contact_forces();  // returns the worst overlap ratio
+  // every field of the state, in one order (world_state.cpp)
+  template <class IO, class W>
+  static void state_fields(IO& io, W& w);
 };
 
 template <class Fn>

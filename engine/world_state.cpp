@@ -9,81 +9,64 @@ namespace granlab {
 
 namespace {
 
-void put(StateWriter& out, const Material& m) {
-  out.put(m.name);
-  out.put(m.density), out.put(m.model), out.put(m.kn), out.put(m.ks), out.put(m.young), out.put(m.poisson);
-  out.put(m.friction), out.put(m.damping_ratio), out.put(m.tangential_damping_ratio), out.put(m.restitution);
-  out.put(m.rigid), out.put(m.tension_cutoff), out.put(m.tangential_damping), out.put(m.rolling_friction);
-  out.put(m.rolling_stiffness);
+// The fields of each part, in one order for writing and reading (IO: StateWriter with
+// const parts, StateReader with mutable ones).
+template <class IO, class M>
+void material_fields(IO& io, M& m) {
+  io.field(m.name);
+  io.field(m.density), io.field(m.model), io.field(m.kn), io.field(m.ks), io.field(m.young), io.field(m.poisson);
+  io.field(m.friction), io.field(m.damping_ratio), io.field(m.tangential_damping_ratio), io.field(m.restitution);
+  io.field(m.rigid), io.field(m.tension_cutoff), io.field(m.tangential_damping), io.field(m.rolling_friction);
+  io.field(m.rolling_stiffness);
 }
 
-void get(StateReader& in, Material& m) {
-  in.get(m.name);
-  in.get(m.density), in.get(m.model), in.get(m.kn), in.get(m.ks), in.get(m.young), in.get(m.poisson);
-  in.get(m.friction), in.get(m.damping_ratio), in.get(m.tangential_damping_ratio), in.get(m.restitution);
-  in.get(m.rigid), in.get(m.tension_cutoff), in.get(m.tangential_damping), in.get(m.rolling_friction);
-  in.get(m.rolling_stiffness);
+template <class IO, class T>
+void template_fields(IO& io, T& t) {
+  io.field(t.name);
+  io.field(t.spheres);
+  io.field(t.volume), io.field(t.inertia_per_density), io.field(t.bounding_radius), io.field(t.equivalent_diameter);
+  io.field(t.input_rotation), io.field(t.input_centroid);
 }
 
-void put(StateWriter& out, const ClumpTemplate& t) {
-  out.put(t.name);
-  out.put(t.spheres);
-  out.put(t.volume), out.put(t.inertia_per_density), out.put(t.bounding_radius), out.put(t.equivalent_diameter);
-  out.put(t.input_rotation), out.put(t.input_centroid);
+template <class IO, class L>
+void list_fields(IO& io, L& l) {
+  io.field(l.records), io.field(l.loads), io.field(l.couples);
 }
-
-void get(StateReader& in, ClumpTemplate& t) {
-  in.get(t.name);
-  in.get(t.spheres);
-  in.get(t.volume), in.get(t.inertia_per_density), in.get(t.bounding_radius), in.get(t.equivalent_diameter);
-  in.get(t.input_rotation), in.get(t.input_centroid);
-}
-
-void put(StateWriter& out, const ContactList& l) { out.put(l.records), out.put(l.loads), out.put(l.couples); }
-void get(StateReader& in, ContactList& l) { in.get(l.records), in.get(l.loads), in.get(l.couples); }
 
 }  // namespace
 
+template <class IO, class W>
+void World::state_fields(IO& io, W& w) {
+  io.field(w.settings), io.field(w.pair_params);
+  io.field(w.position), io.field(w.orientation), io.field(w.velocity), io.field(w.ang_momentum);
+  io.field(w.ang_velocity), io.field(w.force), io.field(w.torque), io.field(w.point_loads), io.field(w.mass);
+  io.field(w.inertia), io.field(w.body_template), io.field(w.body_material), io.field(w.first_sub);
+  io.field(w.rotation_accum), io.field(w.friction_dissipated), io.field(w.contact_count);
+  io.field(w.sub_position), io.field(w.sub_offset), io.field(w.sub_radius), io.field(w.sub_body);
+  io.field(w.walls), io.field(w.wall_force), io.field(w.wall_contact_count), io.field(w.wall_contact_velocity);
+  list_fields(io, w.pairs);
+  list_fields(io, w.wall_contacts);
+  io.field(w.energy), io.field(w.time), io.field(w.step_count), io.field(w.rebuild_count), io.field(w.timers);
+  io.field(w.finalized_), io.field(w.rebuild_pending_), io.field(w.rolling_);
+  io.field(w.ref_position_), io.field(w.turn_since_rebuild_), io.field(w.wall_ref_), io.field(w.body_reach_);
+  io.field(w.body_contact_start_), io.field(w.body_contact_entry_), io.field(w.body_wall_start_);
+  io.field(w.max_overlap_ratio_seen_), io.field(w.max_displacement_), io.field(w.max_stiffness_);
+}
+
 void World::save(StateWriter& out) const {
   out.put<uint64_t>(materials.size());
-  for (const Material& m : materials) put(out, m);
+  for (const Material& m : materials) material_fields(out, m);
   out.put<uint64_t>(templates.size());
-  for (const ClumpTemplate& t : templates) put(out, t);
-  out.put(settings), out.put(pair_params);
-  out.put(position), out.put(orientation), out.put(velocity), out.put(ang_momentum), out.put(ang_velocity);
-  out.put(force), out.put(torque), out.put(point_loads), out.put(mass), out.put(inertia), out.put(body_template);
-  out.put(body_material), out.put(first_sub), out.put(rotation_accum), out.put(friction_dissipated);
-  out.put(contact_count);
-  out.put(sub_position), out.put(sub_offset), out.put(sub_radius), out.put(sub_body);
-  out.put(walls), out.put(wall_force), out.put(wall_contact_count), out.put(wall_contact_velocity);
-  put(out, pairs);
-  put(out, wall_contacts);
-  out.put(energy), out.put(time), out.put(step_count), out.put(rebuild_count), out.put(timers);
-  out.put(finalized_), out.put(rebuild_pending_), out.put(rolling_);
-  out.put(ref_position_), out.put(turn_since_rebuild_), out.put(wall_ref_), out.put(body_reach_);
-  out.put(body_contact_start_), out.put(body_contact_entry_), out.put(body_wall_start_);
-  out.put(max_overlap_ratio_seen_), out.put(max_displacement_), out.put(max_stiffness_);
+  for (const ClumpTemplate& t : templates) template_fields(out, t);
+  state_fields(out, *this);
 }
 
 void World::load(StateReader& in) {
   materials.resize(in.get<uint64_t>());
-  for (Material& m : materials) get(in, m);
+  for (Material& m : materials) material_fields(in, m);
   templates.resize(in.get<uint64_t>());
-  for (ClumpTemplate& t : templates) get(in, t);
-  in.get(settings), in.get(pair_params);
-  in.get(position), in.get(orientation), in.get(velocity), in.get(ang_momentum), in.get(ang_velocity);
-  in.get(force), in.get(torque), in.get(point_loads), in.get(mass), in.get(inertia), in.get(body_template);
-  in.get(body_material), in.get(first_sub), in.get(rotation_accum), in.get(friction_dissipated);
-  in.get(contact_count);
-  in.get(sub_position), in.get(sub_offset), in.get(sub_radius), in.get(sub_body);
-  in.get(walls), in.get(wall_force), in.get(wall_contact_count), in.get(wall_contact_velocity);
-  get(in, pairs);
-  get(in, wall_contacts);
-  in.get(energy), in.get(time), in.get(step_count), in.get(rebuild_count), in.get(timers);
-  in.get(finalized_), in.get(rebuild_pending_), in.get(rolling_);
-  in.get(ref_position_), in.get(turn_since_rebuild_), in.get(wall_ref_), in.get(body_reach_);
-  in.get(body_contact_start_), in.get(body_contact_entry_), in.get(body_wall_start_);
-  in.get(max_overlap_ratio_seen_), in.get(max_displacement_), in.get(max_stiffness_);
+  for (ClumpTemplate& t : templates) template_fields(in, t);
+  state_fields(in, *this);
 }
 
 }  // namespace granlab
