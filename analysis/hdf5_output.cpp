@@ -64,7 +64,11 @@ ResultsFile::~ResultsFile() {
 void ResultsFile::close() {
   if (file_ >= 0) H5Fclose(file_);
   file_ = -1;
-  std::filesystem::remove_all(spool_);
+  // the spool's files, then the folder: only what this file wrote (a folder holding
+  // anything else stays, and says so)
+  for (size_t k = 0; k < frames_.size(); ++k) std::filesystem::remove(spool_file(k));
+  std::filesystem::remove(std::filesystem::path(spool_) / "bodies.h5");
+  std::filesystem::remove(spool_);
 }
 
 std::string ResultsFile::spool_file(size_t frame) const {

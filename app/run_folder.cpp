@@ -146,7 +146,7 @@ class RunWriter {
     // checkpoints: every checkpoint_steps steps (pause points: a step of the specimen or
     // of a prepare stage's trial), or checkpoint_seconds of wall time (the clock read
     // every 64 pause points), and at a stop signal
-    cb.pause = [this](const Bench& b, long next_step, bool restart_stage) {
+    cb.pause = [this](const Bench& b, long next_step) {
       const bool stop = stop_signal.load() != 0;
       bool due = stop;
       ++calls_;
@@ -156,7 +156,7 @@ class RunWriter {
         due = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_time_).count() >=
               def_.output.checkpoint_seconds;
       if (!due) return false;
-      save(partial_ / kCheckpointFile, text_hash(config_text_), b, next_step, restart_stage);
+      save(partial_ / kCheckpointFile, text_hash(config_text_), b, next_step);
       last_call_ = calls_;
       last_time_ = std::chrono::steady_clock::now();
       return stop;
@@ -164,13 +164,13 @@ class RunWriter {
     return cb;
   }
   // The state into `file` (written to .tmp and renamed), its header naming `identity`.
-  void save(const fs::path& file, const std::string& identity, const Bench& b, long next_step, bool restart_stage) {
+  void save(const fs::path& file, const std::string& identity, const Bench& b, long next_step) {
     std::fflush(csv_);
     records_.csv_bytes = static_cast<uint64_t>(std::ftell(csv_));
     StateWriter out;
     out.put(std::string(kCheckpointMagic)), out.put(identity), out.put(std::string(GRANLAB_VERSION));
     put_records(out, records_, h5_);
-    save_run_state(out, b, next_step, restart_stage);
+    save_run_state(out, b, next_step);
     write_file_atomically(file, out.bytes());
   }
   // results.h5 and results.xmf, whole; the checkpoint removed.
@@ -240,7 +240,7 @@ void prepare_to_folder(const RunDef& def, const Json& config, const PreparedSpec
     cb.pause = {};
     cb.before_stage = [&](const Bench& b) {
       if (!std::holds_alternative<ShearDef>(def.stages[b.stage])) return false;
-      writer.save(partial / kPreparedFile, p.key, b, 0, false);
+      writer.save(partial / kPreparedFile, p.key, b, 0);
       return true;
     };
     Specimen sp = build_specimen(def);
@@ -251,7 +251,7 @@ void prepare_to_folder(const RunDef& def, const Json& config, const PreparedSpec
       // stopped at the shear stage's start, its state saved
     }
     writer.close_csv();
-    fs::remove_all(partial / "frames");
+    fs::remove(partial / "frames");  // the frame spool, empty before shearing
   } catch (...) {
     fail_output(partial, final_dir);
     throw;

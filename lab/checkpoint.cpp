@@ -37,17 +37,14 @@ void get_stage_state(StateReader& in, StageState& st) {
 
 }  // namespace
 
-void save_run_state(StateWriter& out, const Bench& b, long next_step, bool restart_stage) {
+void save_run_state(StateWriter& out, const Bench& b, long next_step) {
   out.put(kCheckpointFormat);
   b.w.save(out);
   out.put(b.sp.box), out.put(b.sp.d50), out.put(b.sp.solid_volume);
   out.put(b.sum), out.put(b.ref), out.put(b.rate_now), out.put(b.stage), out.put(b.consolidation_stress);
   out.put(b.seconds_before + b.elapsed());
-  StageState st;  // a stage to start over keeps none of its own state
-  const StageState& keep = restart_stage ? st : b.state;
-  put_stage_state(out, keep);
-  // the next step: written last so that the stage state above is the running one's
-  out.put(restart_stage ? 0L : next_step);
+  put_stage_state(out, b.state);
+  out.put(next_step);
 }
 
 RunSummary resume_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb, StateReader& in) {

@@ -12,8 +12,7 @@ namespace granlab {
 // Format of the bytes; raise it with any change of what is written.
 inline constexpr uint32_t kCheckpointFormat = 2;
 
-// The state at a pause point: `next_step` is the stage's next step; `restart_stage`: the
-// stage is to start over (its own state is not kept; a prepare stage's trials).
-void save_run_state(StateWriter& out, const Bench& b, long next_step, bool restart_stage);
+// The state at a pause point: `next_step` is the stage's next step.
+void save_run_state(StateWriter& out, const Bench& b, long next_step);
 
 }  // namespace granlab

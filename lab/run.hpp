@@ -65,7 +65,7 @@ struct RunCallbacks {
   // Called at every pause point (after each step, the run's state whole, `next_step` the
   // stage's next): may write a checkpoint (lab/checkpoint.hpp); true stops the run there
   // (run_stages throws RunInterrupted).
-  std::function<bool(const class Bench&, long next_step, bool restart_stage)> pause;
+  std::function<bool(const class Bench&, long next_step)> pause;
   // Called as each stage starts (after its first record; not for a stage resumed from a
   // checkpoint): true stops the run there (RunInterrupted); a checkpoint taken then
   // starts that stage.

@@ -123,8 +123,8 @@ double Bench::rate_at(const RateDef& rate, double p) const {
                               : rate.inertial_number / (sp.d50 * std::sqrt(def.material.density / p));
 }
 
-void Bench::pause(long next_step, bool restart_stage) {
-  if (cb.pause && cb.pause(*this, next_step, restart_stage))
+void Bench::pause(long next_step) {
+  if (cb.pause && cb.pause(*this, next_step))
     throw RunInterrupted("stopped at step " + std::to_string(w.step_count) + " with a checkpoint");
 }
 

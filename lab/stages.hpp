@@ -94,10 +94,10 @@ class Bench {
   double rate_at(const RateDef& rate, double p) const;
   // The consolidation servo's wall speed cap at stress p.
   double consolidation_cap(double p) const;
-  // A pause point after a step: the state is whole, with `next_step` the stage's next
-  // step (or, with restart_stage, the stage not begun: a prepare stage's trials). A
-  // checkpoint may be taken here; throws RunInterrupted when the run is to stop.
-  void pause(long next_step, bool restart_stage = false);
+  // A pause point after a step (of the specimen, or of a prepare stage's trial): the
+  // state is whole, with `next_step` the stage's next step. A checkpoint may be taken
+  // here; throws RunInterrupted when the run is to stop.
+  void pause(long next_step);
   // Wall seconds since this session's start.
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - t_start_).count(); }
 
