@@ -6,16 +6,25 @@ namespace granlab {
 
 namespace {
 
+// The plain fields of a stage's state, in one order for writing and reading (IO: a
+// StateWriter with a const state, a StateReader with a mutable one).
+template <class IO, class S>
+void stage_fields(IO& io, S& st) {
+  io.field(st.begun), io.field(st.n), io.field(st.saved_params), io.field(st.servo), io.field(st.speed_cap);
+  io.field(st.sigma3);
+  io.field(st.next_frame), io.field(st.i_sum), io.field(st.i_count), io.field(st.rows), io.field(st.sig_sum);
+  io.field(st.sig_count);
+  auto& p = st.prepare;
+  io.field(p.lo), io.field(p.hi), io.field(p.e_lo), io.field(p.e_hi), io.field(p.have_lo), io.field(p.have_hi);
+  io.field(p.trials), io.field(p.best_e), io.field(p.best_mu), io.field(p.in_trial), io.field(p.purpose);
+  io.field(p.mu), io.field(p.phase), io.field(p.phase_begun), io.field(p.k), io.field(p.saved), io.field(p.axes);
+}
+
+// The fields, then the membrane and the prepare stage's worlds where present.
 void put_stage_state(StateWriter& out, const StageState& st) {
-  out.put(st.begun), out.put(st.n), out.put(st.saved_params), out.put(st.servo), out.put(st.speed_cap), out.put(st.sigma3);
+  stage_fields(out, st);
   out.put(st.membrane.has_value());
   if (st.membrane) st.membrane->save(out);
-  out.put(st.next_frame), out.put(st.i_sum), out.put(st.i_count), out.put(st.rows), out.put(st.sig_sum);
-  out.put(st.sig_count);
-  const PrepareState& p = st.prepare;
-  out.put(p.lo), out.put(p.hi), out.put(p.e_lo), out.put(p.e_hi), out.put(p.have_lo), out.put(p.have_hi);
-  out.put(p.trials), out.put(p.best_e), out.put(p.best_mu), out.put(p.in_trial), out.put(p.purpose), out.put(p.mu);
-  out.put(p.phase), out.put(p.phase_begun), out.put(p.k), out.put(p.saved), out.put(p.axes);
   for (const std::optional<World>* w : {&st.trial, &st.best}) {
     out.put(w->has_value());
     if (*w) (*w)->save(out);
@@ -23,14 +32,8 @@ void put_stage_state(StateWriter& out, const StageState& st) {
 }
 
 void get_stage_state(StateReader& in, StageState& st) {
-  in.get(st.begun), in.get(st.n), in.get(st.saved_params), in.get(st.servo), in.get(st.speed_cap), in.get(st.sigma3);
+  stage_fields(in, st);
   if (in.get<bool>()) st.membrane.emplace(PressureMembrane::load(in));
-  in.get(st.next_frame), in.get(st.i_sum), in.get(st.i_count), in.get(st.rows), in.get(st.sig_sum);
-  in.get(st.sig_count);
-  PrepareState& p = st.prepare;
-  in.get(p.lo), in.get(p.hi), in.get(p.e_lo), in.get(p.e_hi), in.get(p.have_lo), in.get(p.have_hi);
-  in.get(p.trials), in.get(p.best_e), in.get(p.best_mu), in.get(p.in_trial), in.get(p.purpose), in.get(p.mu);
-  in.get(p.phase), in.get(p.phase_begun), in.get(p.k), in.get(p.saved), in.get(p.axes);
   for (std::optional<World>* w : {&st.trial, &st.best})
     if (in.get<bool>()) w->emplace().load(in);
 }
