@@ -17,6 +17,10 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 option(GRANLAB_NATIVE "Tune for this machine's processor (-march=native)" OFF)
 option(GRANLAB_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(GRANLAB_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The sanitizer build (.ci/sanitize.sh): AddressSanitizer and UndefinedBehaviorSanitizer
+# with float-cast-overflow, every finding fatal, and a test executable of the fast cases
+# only (tests/CMakeLists.txt), so that CI can afford it.
+option(GRANLAB_SANITIZE "Build under ASan and UBSan, with the fast tests only" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -29,6 +33,12 @@ find_path(VORO_INCLUDE_DIR voro++/voro++.hh REQUIRED)
 find_library(VORO_LIBRARY voro++ REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unknown-pragmas)
+if(GRANLAB_SANITIZE)
+  set(granlab_sanitizers -fsanitize=address,undefined,float-cast-overflow
+                         -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer)
+  add_compile_options(${granlab_sanitizers})
+  add_link_options(${granlab_sanitizers})
+endif()
 if(GRANLAB_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -68,6 +78,14 @@ target_compile_definitions(granlab_app PUBLIC GRANLAB_VERSION="${PROJECT_VERSION
 
 add_executable(granlab app/main.cpp)
 target_link_libraries(granlab PRIVATE granlab_app CLI11::CLI11)
+
+if(GRANLAB_SANITIZE)
+  # the DEM loops at -O1, so that the sanitized tests run in minutes; the rest (config
+  # readers, command line, tests: most of the compile time) as the build type says
+  foreach(lib granlab_clumps granlab_engine granlab_analysis granlab_lab)
+    target_compile_options(${lib} PRIVATE -O1)
+  endforeach()
+endif()
 
 if(GRANLAB_BUILD_TESTS)
   enable_testing()

@@ -79,7 +79,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
 
   // 1. the declared model, fitted
   std::vector<FitParameter> declared;
-  for (const PointerParameter& p : def.declared) declared.push_back({p.pointer, p.lo, p.hi, p.start});
+  for (const PointerParameter& p : def.declared) declared.push_back({p.pointer, p.lo, p.hi, p.start, p.log});
   FitResult fr;
   const Evaluation before = loop.fit("declared fit", {}, declared, def.fit, &fr);
   const Settings fitted = before.settings;
@@ -255,9 +255,11 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
     const Eigen::Index offset = chosen->set.empty() ? 0 : 1;
     for (size_t k = 0; k < chosen->parameters.size(); ++k) {
       const PointerParameter& p = chosen->parameters[k];
-      // where the projection points: start + weight (probe - start), inside the bounds
+      // where the projection points: start + weight (probe - start), inside the bounds (on
+      // a log scale: start (probe / start)^weight)
       const double w = score->coefficients[offset + static_cast<Eigen::Index>(k)];
-      params.push_back({p.pointer, p.lo, p.hi, std::clamp(p.start + w * (p.probe - p.start), p.lo, p.hi)});
+      const double to = p.log && p.start > 0 && p.probe > 0 ? p.start * std::pow(p.probe / p.start, w) : p.start + w * (p.probe - p.start);
+      params.push_back({p.pointer, p.lo, p.hi, std::clamp(to, p.lo, p.hi), p.log});
     }
     FitOptions o = def.fit;
     o.max_evaluations = def.effect_max_evaluations;

@@ -14,10 +14,21 @@ FitResult fit_parameters(const std::vector<FitParameter>& params, const std::fun
                          const FitOptions& opt) {
   const size_t n = params.size();
   if (n == 0) throw std::invalid_argument("nothing to fit");
+  for (const FitParameter& p : params)
+    if (p.log && !(p.lo > 0)) throw std::invalid_argument(p.name + ": a logarithmic scale needs a positive lower bound");
   auto to_model = [&](const std::vector<double>& u) {
     std::vector<double> x(n);
-    for (size_t k = 0; k < n; ++k) x[k] = params[k].lo + std::clamp(u[k], 0.0, 1.0) * (params[k].hi - params[k].lo);
+    for (size_t k = 0; k < n; ++k) {
+      const FitParameter& p = params[k];
+      const double t = std::clamp(u[k], 0.0, 1.0);
+      x[k] = p.log ? p.lo * std::pow(p.hi / p.lo, t) : p.lo + t * (p.hi - p.lo);
+    }
     return x;
+  };
+  auto to_unit = [&](const FitParameter& p, double x) {
+    if (!(p.hi > p.lo)) return 0.0;
+    const double t = p.log ? std::log(x / p.lo) / std::log(p.hi / p.lo) : (x - p.lo) / (p.hi - p.lo);
+    return std::clamp(t, 0.0, 1.0);
   };
   FitResult best;
   best.error = std::numeric_limits<double>::infinity();
@@ -34,8 +45,7 @@ FitResult fit_parameters(const std::vector<FitParameter>& params, const std::fun
   o.set_upper_bounds(std::vector<double>(n, 1.0));
   std::vector<double> u(n), step(n);
   for (size_t k = 0; k < n; ++k) {
-    const double range = params[k].hi - params[k].lo;
-    u[k] = range > 0 ? std::clamp((params[k].start - params[k].lo) / range, 0.0, 1.0) : 0.0;
+    u[k] = to_unit(params[k], params[k].start);
     // a step that stays inside the bounds
     step[k] = std::max(1e-3, std::min(opt.initial_step, std::max(u[k], 1 - u[k]) * 0.999));
   }

@@ -1,7 +1,8 @@
 // calibrate/fit.hpp -- bounded fitting of a few model parameters with NLopt.
 //
 // The parameters are scaled to [0, 1] inside their bounds so that one initial step and
-// one tolerance serve them all. BOBYQA (Powell 2009; derivative-free, a quadratic model
+// one tolerance serve them all: linearly, or logarithmically for a parameter whose bounds
+// span decades (a stiffness, a Young's modulus), so that a step is a factor, not a sum. BOBYQA (Powell 2009; derivative-free, a quadratic model
 // in a trust region, the right tool for a few parameters of an expensive objective) by
 // default; Sbplx (Rowan's subplex) on request. An evaluation is a set of DEM runs, so
 // the budget is counted in evaluations, and the tolerance is coarse: the seed-to-seed
@@ -18,6 +19,7 @@ struct FitParameter {
   std::string name;  // what it is (a JSON pointer, for the caller)
   double lo = 0, hi = 1;
   double start = 0.5;
+  bool log = false;  // scaled by log(x / lo) / log(hi / lo); needs lo > 0
 };
 
 struct FitOptions {

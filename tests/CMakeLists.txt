@@ -1,28 +1,38 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-add_executable(granlab_tests
+# the fast cases (inputs, outputs, scenes, contact laws, energy books, clumps, rotations,
+# contact histories, rolling resistance, the calibration's parts): the only ones the
+# sanitizer build compiles (GRANLAB_SANITIZE); the DEM-heavy lab, band, membrane,
+# checkpoint and determinism cases run in the normal build
+set(granlab_fast_tests
   test_main.cpp
   test_clump_mass.cpp
   test_contact_laws.cpp
-  test_chung_ooi.cpp
   test_rotation.cpp
   test_energy_box.cpp
   test_history_rebuild.cpp
-  test_determinism.cpp
   test_scene.cpp
+  test_rolling.cpp
+  test_output_safety.cpp
+  test_calibrate.cpp
+  test_bad_input.cpp
+  test_config.cpp)
+set(granlab_slow_tests
+  test_chung_ooi.cpp
+  test_determinism.cpp
   test_lab.cpp
   test_shape.cpp
   test_band.cpp
   test_analysis.cpp
   test_membrane.cpp
-  test_rolling.cpp
-  test_output_safety.cpp
-  test_calibrate.cpp
-  test_bad_input.cpp
-  test_config.cpp
   test_servo.cpp
   test_checkpoint.cpp)
+if(GRANLAB_SANITIZE)
+  add_executable(granlab_tests ${granlab_fast_tests})
+else()
+  add_executable(granlab_tests ${granlab_fast_tests} ${granlab_slow_tests})
+endif()
 target_link_libraries(granlab_tests PRIVATE granlab_app Catch2::Catch2 HDF5::HDF5)
 target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"

@@ -36,7 +36,7 @@ void expect_settable(const JsonNode& where, const Json& model, const std::string
 }
 
 PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, bool effect) {
-  n.allow_only({"bounds", "start", "probe"});
+  n.allow_only({"bounds", "start", "probe", "scale"});
   PointerParameter p;
   p.pointer = pointer;
   const JsonNode b = n.at("bounds");
@@ -44,6 +44,8 @@ PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, b
   p.lo = b.at(size_t{0}).as_number();
   p.hi = b.at(size_t{1}).as_number();
   if (!(p.hi > p.lo)) b.fail("the bounds are reversed or equal (expected lower < upper)");
+  p.log = n.choice("scale", "linear", {"linear", "log"}) == "log";
+  if (p.log && !(p.lo > 0)) b.fail("a logarithmic scale needs a positive lower bound");
   p.start = n.number_in("start", 0.5 * (p.lo + p.hi), p.lo, p.hi);
   if (effect) {
     p.probe = n.number_in("probe", p.start == p.lo ? p.lo + 0.25 * (p.hi - p.lo) : p.start, p.lo, p.hi);

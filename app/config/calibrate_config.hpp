@@ -64,6 +64,7 @@ struct PointerParameter {
   std::string pointer;
   double lo = 0, hi = 1, start = 0.5;
   double probe = 0;  // effects: the value whose runs measure the sensitivity
+  bool log = false;  // "scale": "log": fitted on a logarithmic scale
 };
 
 struct EffectDef {
