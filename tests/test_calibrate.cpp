@@ -176,6 +176,17 @@ TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibr
   const FitResult s = fit_parameters(
       {{"x", 0, 1, 0.9}}, [](const std::vector<double>& x) { return x[0] > 0.8 ? INFINITY : std::pow(x[0] - 0.4, 2); }, o);
   CHECK(s.x[0] == Approx(0.4).margin(1e-3));
+  // on a log scale: a minimum at 3e9 in [1e8, 1e12], found to the tolerance of the
+  // log-range (1e-4 of four decades: 0.1 %), where a linear scale's step of 2.5e11
+  // would never resolve it; every point tried lies inside the bounds
+  std::vector<double> tried;
+  const FitResult g = fit_parameters({{"young", 1e8, 1e12, 1e10, true}}, [&](const std::vector<double>& x) {
+    tried.push_back(x[0]);
+    return std::pow(std::log(x[0] / 3e9), 2);
+  }, o);
+  CHECK(g.x[0] == Approx(3e9).epsilon(2e-3));
+  for (double x : tried) CHECK((x >= 1e8 && x <= 1e12));
+  CHECK_THROWS_AS(fit_parameters({{"young", 0, 1, 0.5, true}}, [](const std::vector<double>&) { return 0.0; }, o), std::invalid_argument);
 }
 
 TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third, and bad input spares the result",
