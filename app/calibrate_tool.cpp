@@ -53,9 +53,9 @@ double slope(const std::vector<double>& x, const std::vector<double>& y) {
 // A feature's noise floor: the resolution of a measured curve (digitised laboratory
 // curves are good to 1-3 % of full scale, ../shared/data/README.md), below which a
 // difference means nothing, whatever a few seeds' spread happens to be.
-double noise_floor(int feature, double typical) {
+double noise_floor(int feature) {
   switch (feature) {
-    case 0: return 0.05 * std::abs(typical);  // E50 / sigma3: 5 %
+    case 0: return 0.02;                      // log10 of E50 / sigma3: 5 %
     case 2: return 1e-3;                      // strain at the peak: 0.1 %
     case 5: return 1e-3;                      // eps_v at the end: 0.1 %
     default: return 0.5;                      // angles: 0.5 deg
@@ -95,7 +95,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   // or the measured curve's last strain when it ends before
   auto compared_strain = [&](const std::string& t) { return std::min(def.max_axial_strain, data.at(t).curve.eps_a.back()); };
   std::vector<std::vector<double>> meas(nt), model(nt);
-  std::vector<double> var(nf, 0.0), typical(nf, 0.0);
+  std::vector<double> var(nf, 0.0);
   std::vector<int> var_n(nf, 0);
   for (size_t i = 0; i < nt; ++i) {
     const std::string& t = def.train[i];
@@ -110,12 +110,11 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
         if (std::isfinite(v[f])) s += v[f], s2 += v[f] * v[f], ++n;
       model[i][f] = n ? s / n : NAN;
       if (n >= 2) var[f] += (s2 - s * s / n) / (n - 1), ++var_n[f];
-      if (n) typical[f] += std::abs(s / n) / static_cast<double>(nt);
     }
   }
   std::vector<double> sigma(nf);  // the seed-to-seed standard deviation of each feature
   for (int f = 0; f < nf; ++f)
-    sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f, typical[f]));
+    sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f));
   // measured minus the model's mean over S seeds: the noise of one realisation (the
   // specimen tested) plus that of the mean
   const double spread = std::sqrt(1 + 1.0 / static_cast<double>(seeds.size()));

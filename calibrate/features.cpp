@@ -47,13 +47,15 @@ double stress_ratio(const TriaxialCurve& c, size_t i, StressRatio kind) {
 }
 
 const std::vector<std::string>& feature_names() {
-  static const std::vector<std::string> n = {"E50/sigma3", "phi_peak_deg", "eps_a_peak", "psi_max_deg", "phi_end_deg",
+  static const std::vector<std::string> n = {"log10_E50/sigma3", "phi_peak_deg", "eps_a_peak", "psi_max_deg", "phi_end_deg",
                                              "eps_v_end"};
   return n;
 }
 
 std::vector<double> feature_vector(const CurveFeatures& f) {
-  return {f.e50, f.phi_peak_deg, f.eps_a_peak, f.psi_max_deg, f.phi_end_deg, f.eps_v_end};
+  // the modulus by its logarithm: stiffness varies by factors (with pressure, with the
+  // contact law), and its seed-to-seed spread is a fraction of itself
+  return {f.e50 > 0 ? std::log10(f.e50) : NAN, f.phi_peak_deg, f.eps_a_peak, f.psi_max_deg, f.phi_end_deg, f.eps_v_end};
 }
 
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double e) {

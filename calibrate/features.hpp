@@ -40,7 +40,8 @@ struct CurveFeatures {
 };
 
 inline constexpr int kFeatureCount = 6;
-// names and units, in CurveFeatures' order: "E50/sigma3", "phi_peak_deg", ...
+// names and units, in CurveFeatures' order: "log10_E50/sigma3" (the modulus compared
+// by its logarithm), "phi_peak_deg", ...
 const std::vector<std::string>& feature_names();
 std::vector<double> feature_vector(const CurveFeatures& f);
 
