@@ -28,6 +28,12 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
+# MPI (Debian libopenmpi-dev) is optional: with it, `mpirun -n N granlab run` spreads a
+# campaign's runs over the ranks (app/mpi_runner.hpp); without it nothing else changes
+option(GRANLAB_MPI "Spread campaigns over MPI ranks when MPI is found" ON)
+if(GRANLAB_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
 # voro++ (Debian voro++-dev) ships no CMake package
 find_path(VORO_INCLUDE_DIR voro++/voro++.hh REQUIRED)
 find_library(VORO_LIBRARY voro++ REQUIRED)
@@ -72,9 +78,14 @@ add_library(granlab_app STATIC app/config/json_reader.cpp app/config/scene.cpp a
                                app/config/calibrate_config.cpp
                                app/run_folder.cpp app/simulate.cpp app/campaign.cpp app/shape_tool.cpp
                                app/output_folder.cpp app/gnuplot.cpp app/calibrate_tool.cpp app/calibrate_report.cpp
-                               app/band_tool.cpp app/report.cpp)
+                               app/band_tool.cpp app/report.cpp app/slurm.cpp app/mpi_runner.cpp)
 target_link_libraries(granlab_app PUBLIC granlab_lab granlab_calibrate nlohmann_json::nlohmann_json)
 target_compile_definitions(granlab_app PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
+if(MPI_C_FOUND)
+  target_link_libraries(granlab_app PRIVATE MPI::MPI_C)
+  target_compile_definitions(granlab_app PRIVATE GRANLAB_HAVE_MPI)
+  message(STATUS "granlab: MPI found: mpirun -n N granlab run spreads a campaign over the ranks")
+endif()
 
 add_executable(granlab app/main.cpp)
 target_link_libraries(granlab PRIVATE granlab_app CLI11::CLI11)

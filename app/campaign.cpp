@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -196,15 +197,31 @@ std::vector<CampaignRun> expand_campaign(const Json& campaign) {
 
 int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                  const CampaignOptions& opt) {
+  if (opt.task >= static_cast<long>(runs.size()))
+    throw ConfigError("--task", std::to_string(opt.task) + " is beyond the campaign's " + std::to_string(runs.size()) +
+                                    " run(s) (0 to " + std::to_string(runs.size() - 1) + ")");
+  const bool task_mode = opt.task >= 0;
   open_collection_folder(dir, "campaign");
-  const FolderLock lock(dir);
+  const FolderLock lock(dir, task_mode ? FolderLock::Mode::shared : FolderLock::Mode::exclusive);
+  std::vector<const CampaignRun*> chosen;
+  for (const CampaignRun& r : runs) chosen.push_back(&r);
+  std::optional<FolderLock> run_lock;
+  if (task_mode) {
+    chosen = {&runs[static_cast<size_t>(opt.task)]};
+    run_lock.emplace(dir, FolderLock::Mode::exclusive, ".granlab.lock." + chosen.front()->name);
+  }
   {
-    const fs::path tmp = fs::path(dir) / "campaign.json.tmp";
+    // every task of an array writes the same campaign.json: each through a file of its own
+    // (host and pid: the tasks may run on several machines)
+    char host[256] = {};
+    if (gethostname(host, sizeof host - 1) != 0) host[0] = 0;
+    const fs::path tmp = fs::path(dir) / ("campaign.json.tmp." + safe_label(host) + "." + std::to_string(getpid()));
     std::ofstream(tmp) << campaign.dump(2) << '\n';
     fs::rename(tmp, fs::path(dir) / "campaign.json");
   }
   std::vector<const CampaignRun*> todo;
-  for (const CampaignRun& r : runs) {
+  for (const CampaignRun* rp : chosen) {
+    const CampaignRun& r = *rp;
     std::string why;
     if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
       if (opt.log_runs) std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
@@ -233,7 +250,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   // of them starts from there, bit for bit as if it had prepared its own specimen.
   std::map<std::string, std::vector<const CampaignRun*>> groups;
   for (const CampaignRun* r : todo) {
-    const std::string key = opt.share_preparation ? preparation_key(*r) : std::string();
+    const std::string key = opt.share_preparation && !task_mode ? preparation_key(*r) : std::string();
     if (!key.empty()) groups[key].push_back(r);
   }
   std::map<const CampaignRun*, PreparedSpecimen> prepared;

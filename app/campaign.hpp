@@ -34,6 +34,10 @@ struct CampaignOptions {
   bool timers = false;     // print each run's time per phase of the step
   bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
   bool share_preparation = true;  // runs that differ only in their shear stage prepare once
+  // >= 0: run only the run with this index in the campaign's order (a Slurm array task,
+  // app/slurm.hpp): DIR held by a shared lock and the run by its own, so that the
+  // array's tasks write one campaign folder side by side; its own preparation
+  long task = -1;
 };
 
 // The status of a campaign or run stopped by SIGTERM or SIGINT, its runs' checkpoints kept.

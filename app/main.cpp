@@ -1,5 +1,6 @@
 // granlab -- the command line of the virtual soil laboratory.
 //   granlab run CAMPAIGN.json -o DIR      run a campaign of laboratory tests
+//   granlab run CAMPAIGN.json -o DIR --slurm   write it as a Slurm job array (--task K: one run)
 //   granlab simulate SCENE.json -o DIR    run a DEM scene (engine verification cases)
 //   granlab shape TEMPLATE.json           sphericity and angularity of a clump template
 //   granlab shape --sphericity S --angularity A   search a four-sphere clump for them
@@ -19,6 +20,8 @@
 #include "report.hpp"
 #include "shape_tool.hpp"
 #include "simulate.hpp"
+#include "mpi_runner.hpp"
+#include "slurm.hpp"
 
 #include "../engine/world.hpp"
 
@@ -29,7 +32,9 @@
 #include <cstdio>
 #include <iostream>
 
-int main(int argc, char** argv) {
+namespace {
+
+int granlab_main(int argc, char** argv, bool mpi) {
   CLI::App app{"granlab " GRANLAB_VERSION
                " -- a multi-sphere DEM engine and virtual soil laboratory"};
   app.require_subcommand(1);
@@ -59,6 +64,17 @@ int main(int argc, char** argv) {
   run->add_flag("--check", check_only, check_help);
   sim->add_flag("--check", check_only, check_help);
   run->add_flag("--timers", timers, "Print where each run's time went (phases of the step; also in summary.json)");
+  long task = -1;
+  int cpus_per_task = 1;
+  bool slurm = false, submit = false;
+  run->add_option("--task", task, "Run only the run with this index (0-based, the campaign's order): a Slurm array task")
+      ->check(CLI::NonNegativeNumber);
+  CLI::Option* slurm_flag =
+      run->add_flag("--slurm", slurm, "Write DIR/slurm/array.sh, a Slurm job array of one task per run, and print its sbatch command");
+  run->add_option("--cpus-per-task", cpus_per_task, "--slurm: cores per array task (OpenMP threads of its run)")
+      ->check(CLI::PositiveNumber)
+      ->needs(slurm_flag);
+  run->add_flag("--submit", submit, "--slurm: submit the array with sbatch")->needs(slurm_flag);
 
   std::string shape_file;
   double target_sphericity = -1, target_angularity = -1;
@@ -124,6 +140,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
+    if (mpi && !run->parsed()) throw granlab::ConfigError("mpirun", "only granlab run spreads over MPI ranks");
     if (calibrate->parsed()) {
       granlab::check_output_folder(calibration_dir, {calibration_file});
       if (check_only) {
@@ -139,18 +156,38 @@ int main(int argc, char** argv) {
       granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
       const auto runs = granlab::expand_campaign(campaign);
+      if (mpi && (check_only || slurm || task >= 0))
+        throw granlab::ConfigError(check_only ? "--check" : slurm ? "--slurm" : "--task", "not under mpirun (run it alone)");
       if (check_only) {
         std::fprintf(stderr, "granlab run: %zu run(s), valid:", runs.size());
         for (const auto& r : runs) std::fprintf(stderr, " %s", r.name.c_str());
         std::fputc('\n', stderr);
         return 0;
       }
+      if (slurm) {
+        if (task >= 0) throw granlab::ConfigError("--task", "an array task is started by the array (--slurm writes it)");
+        const granlab::SlurmArray a = granlab::write_slurm_array(
+            campaign_file, campaign_dir, runs.size(), cpus_per_task,
+            "granlab-" + std::filesystem::path(campaign_file).stem().string(), granlab::this_executable());
+        std::string command;
+        for (const std::string& w : a.sbatch) command += (command.empty() ? "" : " ") + granlab::shell_quoted(w);
+        std::fprintf(stderr, "granlab run: %zu array task(s) in %s\n", runs.size(), a.script.c_str());
+        if (!submit) {
+          std::printf("%s\n", command.c_str());
+          return 0;
+        }
+        const int rc = granlab::submit_slurm_array(a);
+        if (rc == 127) throw std::runtime_error("sbatch not found: submit by hand with: " + command);
+        return rc == 0 ? 0 : 1;
+      }
       granlab::CampaignOptions opt;
+      opt.task = task;
       opt.jobs = jobs;
       opt.threads = threads;
       opt.force = force;
       opt.timers = timers;
       opt.progress = !quiet && isatty(STDERR_FILENO);
+      if (mpi) return granlab::run_campaign_over_mpi(runs, campaign, campaign_dir, opt);
       return granlab::run_campaign(runs, campaign, campaign_dir, opt);
     }
     if (shape->parsed()) {
@@ -200,17 +237,31 @@ int main(int argc, char** argv) {
                    r.bodies, r.sub_spheres, r.steps, r.dt, r.wall_seconds, out_dir.c_str());
     }
   } catch (const granlab::ConfigError& e) {
-    std::cerr << "granlab: bad input: " << (e.path.empty() ? std::string("/") : "") << e.what() << '\n';
+    if (granlab::mpi_rank() == 0) std::cerr << "granlab: bad input: " << (e.path.empty() ? std::string("/") : "") << e.what() << '\n';
+    granlab::abort_mpi(2);
     return 2;
   } catch (const granlab::DataError& e) {
-    std::cerr << "granlab: bad data: " << e.what() << '\n';
+    if (granlab::mpi_rank() == 0) std::cerr << "granlab: bad data: " << e.what() << '\n';
+    granlab::abort_mpi(2);
     return 2;
   } catch (const granlab::InstabilityError& e) {
     std::cerr << "granlab: the run went unstable: " << e.what() << '\n';
+    granlab::abort_mpi(3);
     return 3;
   } catch (const std::exception& e) {
     std::cerr << "granlab: " << e.what() << '\n';
+    granlab::abort_mpi(1);
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // under mpirun / srun with several ranks, MPI first (it may take its own arguments)
+  const bool mpi = granlab::started_under_mpi(argc, argv);
+  const int status = granlab_main(argc, argv, mpi);
+  granlab::finish_mpi();
+  return status;
 }

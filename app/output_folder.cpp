@@ -118,11 +118,11 @@ void open_collection_folder(const fs::path& dir, const std::string& kind, const 
   write_marker(dir, kind);
 }
 
-FolderLock::FolderLock(const fs::path& dir) {
-  const fs::path file = dir / ".granlab.lock";
+FolderLock::FolderLock(const fs::path& dir, Mode mode, const std::string& name) {
+  const fs::path file = dir / name;
   fd_ = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw std::runtime_error("cannot open " + file.string());
-  if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  if (flock(fd_, (mode == Mode::shared ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
     char buf[32] = {};
     const ssize_t n = pread(fd_, buf, sizeof buf - 1, 0);
     close(fd_);
@@ -131,6 +131,7 @@ FolderLock::FolderLock(const fs::path& dir) {
                              ": wait for it to finish or stop it");
   }
   const std::string pid = std::to_string(getpid());
+  if (mode == Mode::shared) return;  // the pid of one holder among several would mislead
   if (ftruncate(fd_, 0) != 0 || pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
     // the pid is only a courtesy to the next runner's message
   }

@@ -58,10 +58,13 @@ void open_collection_folder(const fs::path& dir, const std::string& kind, const 
 
 // Holds an exclusive lock on DIR/.granlab.lock for its life (processes forked meanwhile
 // inherit it), so that two granlab commands never write one folder. A second one gets
-// std::runtime_error naming the holder's pid.
+// std::runtime_error naming the holder's pid. A shared lock (the tasks of a Slurm
+// array, each writing one run of DIR) admits other shared holders and no exclusive one;
+// `file` names another lock file in DIR (a task's lock on its run).
 class FolderLock {
  public:
-  explicit FolderLock(const fs::path& dir);
+  enum class Mode { exclusive, shared };
+  explicit FolderLock(const fs::path& dir, Mode mode = Mode::exclusive, const std::string& file = ".granlab.lock");
   ~FolderLock();
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;

@@ -27,7 +27,8 @@ set(granlab_slow_tests
   test_analysis.cpp
   test_membrane.cpp
   test_servo.cpp
-  test_checkpoint.cpp)
+  test_checkpoint.cpp
+  test_cluster.cpp)
 if(GRANLAB_SANITIZE)
   add_executable(granlab_tests ${granlab_fast_tests})
 else()
@@ -39,8 +40,12 @@ target_compile_definitions(granlab_tests PRIVATE
   GRANLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   GRANLAB_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
   GRANLAB_BINARY="$<TARGET_FILE:granlab>")
+if(MPI_C_FOUND)
+  target_compile_definitions(granlab_tests PRIVATE GRANLAB_TEST_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 add_dependencies(granlab_tests granlab)
-catch_discover_tests(granlab_tests)
+# a case that hangs (a lost child, a dead rank's peers) fails instead of stalling CI
+catch_discover_tests(granlab_tests PROPERTIES TIMEOUT 900)
 
 # A minute of mutation fuzzing of the input readers (tests/fuzz/fuzz_config.py): every
 # garbled scene, campaign, calibration and curve file must end in exit 0 or 2.

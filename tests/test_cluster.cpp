@@ -1,0 +1,219 @@
+// Campaigns across machines. Slurm job arrays (app/slurm.hpp): the array script's tasks,
+// executed one by one as Slurm would (SLURM_ARRAY_TASK_ID set; no slurmctld, which cannot
+// be started in CI), give the bytes of the local runner; a task killed and resubmitted
+// completes its run; the script quotes every path, so a folder name never reaches the
+// shell as code. MPI ranks (app/mpi_runner.hpp, when built with MPI): mpirun -n 3 gives
+// the same bytes, and a rank killed mid-campaign, then a rerun, completes the campaign.
+#include "cli.hpp"
+#include "lab_fixtures.hpp"
+#include "app/slurm.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
+
+using namespace granlab;
+using namespace granlab::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+Json summary_less_timings(const fs::path& run) {
+  Json s = read_json_file((run / "summary.json").string());
+  s.erase("wall_seconds");
+  s.erase("phase_seconds");
+  return s;
+}
+
+// Starts `bash SCRIPT` in `cwd` as array task `task` with one CPU, stdout and stderr to `log`.
+pid_t start_array_task(const fs::path& script, long task, const fs::path& cwd, const fs::path& log) {
+  const std::string s = script.string(), where = cwd.string(), l = log.string(), id = std::to_string(task);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(l.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) dup2(fd, STDERR_FILENO), dup2(fd, STDOUT_FILENO);
+    if (chdir(where.c_str()) != 0) _exit(126);
+    setenv("SLURM_ARRAY_TASK_ID", id.c_str(), 1);
+    setenv("SLURM_CPUS_PER_TASK", "1", 1);
+    execlp("bash", "bash", s.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Starts ARGV[0] (found on PATH) in `cwd`, stdout and stderr to `log`.
+pid_t start_program(std::vector<std::string> argv_s, const fs::path& cwd, const fs::path& log) {
+  const std::string where = cwd.string(), l = log.string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(l.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) dup2(fd, STDERR_FILENO), dup2(fd, STDOUT_FILENO);
+    if (chdir(where.c_str()) != 0) _exit(126);
+    std::vector<char*> argv;
+    for (std::string& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// The campaign of both cases: four short runs of the lab tests' specimen (two seeds, two
+// strains), checkpointed every 500 steps, and its runs' names.
+Json four_runs() {
+  Json c = small_run(R"({"type": "shear", "path": "triaxial_compression", "inertial_number": 0.005, "axial_strain": 0.01})");
+  c["sweep"] = {{"/specimen/seed", {5, 6}}, {"/stages/3/axial_strain", {0.006, 0.01}}};
+  c["output"]["checkpoint_every"] = {{"steps", 500}};
+  return c;
+}
+// in the campaign's order (the array's task indices)
+const std::vector<std::string> kFourRuns = {"seed=5_axial_strain=0.006", "seed=6_axial_strain=0.006",
+                                            "seed=5_axial_strain=0.01", "seed=6_axial_strain=0.01"};
+
+void same_bytes_as_local(const fs::path& d, const fs::path& other) {
+  for (const std::string& r : kFourRuns) {
+    INFO(r);
+    REQUIRE(fs::exists(other / r / "summary.json"));
+    CHECK(read_text(other / r / "macro.csv") == read_text(d / "local" / r / "macro.csv"));
+    CHECK(summary_less_timings(other / r) == summary_less_timings(d / "local" / r));
+  }
+}
+
+int wait_status(pid_t pid) {
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+}
+
+}  // namespace
+
+TEST_CASE("shell_quoted makes one bash word of any string", "[slurm]") {
+  CHECK(shell_quoted("plain") == "'plain'");
+  CHECK(shell_quoted("it's") == "'it'\\''s'");
+  CHECK(shell_quoted("") == "''");
+}
+
+TEST_CASE("a Slurm array's tasks, run one by one as Slurm would, give the local runner's bytes; a killed task resubmitted completes its run",
+          "[slurm][campaign]") {
+  const fs::path d = scratch("cluster", "slurm");
+  std::ofstream(d / "c.json") << four_runs().dump(1);
+
+  const CliResult local = granlab_cli({"run", "c.json", "-o", "local", "-q", "-t", "2"}, d);
+  REQUIRE(local.status == 0);
+
+  // a folder name that would run commands if it reached a shell unquoted
+  const std::string name = "arr it's $(touch PWNED) `touch PWNED2`";
+  const CliResult w = granlab_cli({"run", "c.json", "-o", name, "--slurm", "--cpus-per-task", "1"}, d);
+  REQUIRE(w.status == 0);
+  CAPTURE(w.out, w.err);
+  CHECK(w.out.find("'sbatch' '--job-name=granlab-c' '--array=0-3' '--cpus-per-task=1'") == 0);
+  const fs::path script = d / name / "slurm" / "array.sh";
+  REQUIRE(fs::exists(script));
+  CHECK((fs::status(script).permissions() & fs::perms::owner_exec) != fs::perms::none);
+
+  // task 2 killed mid-run (its run left incomplete, never complete-looking), then all four
+  // tasks in turn, task 2 resubmitted
+  const std::vector<std::string>& names = kFourRuns;
+  const pid_t victim = start_array_task(script, 2, d, d / "task2_killed.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  kill(victim, SIGKILL);
+  wait_status(victim);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // granlab, exec'd by bash, is the victim itself
+  CHECK_FALSE(fs::exists(d / name / names[2] / "summary.json"));
+  for (long k = 0; k < 4; ++k) {
+    const fs::path log = d / ("task" + std::to_string(k) + ".log");
+    const int rc = wait_status(start_array_task(script, k, d, log));
+    INFO("task " << k << ": " << read_text(log));
+    CHECK(rc == 0);
+  }
+  same_bytes_as_local(d, d / name);
+  CHECK_FALSE(fs::exists(d / "PWNED"));
+  CHECK_FALSE(fs::exists(d / "PWNED2"));
+
+  // the array done, the local runner finds nothing to do; a task beyond the array is bad input
+  const CliResult again = granlab_cli({"run", "c.json", "-o", name, "-q"}, d);
+  CHECK(again.status == 0);
+  for (const std::string& r : names) CHECK(again.err.find(r + " is complete, skipped") != std::string::npos);
+  const CliResult beyond = granlab_cli({"run", "c.json", "-o", name, "--task", "4"}, d);
+  CHECK(beyond.status == 2);
+  CHECK(beyond.err.find("--task") != std::string::npos);
+  // outside an array the script refuses to start
+  const int bare = wait_status([&] {
+    const std::string s = script.string();
+    const pid_t pid = fork();
+    if (pid == 0) {
+      unsetenv("SLURM_ARRAY_TASK_ID");
+      const int fd = open("/dev/null", O_WRONLY);
+      if (fd >= 0) dup2(fd, STDERR_FILENO);
+      execlp("bash", "bash", s.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return pid;
+  }());
+  CHECK(bare != 0);
+}
+
+#ifdef GRANLAB_TEST_MPIEXEC
+// The pids of granlab processes that are MPI rank `rank` (from their environment).
+std::vector<pid_t> ranks_named(int rank) {
+  std::vector<pid_t> out;
+  const std::string want = "OMPI_COMM_WORLD_RANK=" + std::to_string(rank);
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string env = read_text(e.path() / "environ"), cmd = read_text(e.path() / "cmdline");
+    if (cmd.find("granlab") == std::string::npos || cmd.find("mpirun") != std::string::npos) continue;
+    size_t at = 0;
+    for (size_t k = 0; k <= env.size(); ++k)
+      if (k == env.size() || env[k] == '\0') {
+        if (env.compare(at, k - at, want) == 0) out.push_back(std::stoi(pid));
+        at = k + 1;
+      }
+  }
+  return out;
+}
+
+TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's bytes; a rank killed, then a rerun, completes it",
+          "[mpi][campaign]") {
+  const fs::path d = scratch("cluster", "mpi");
+  std::ofstream(d / "c.json") << four_runs().dump(1);
+  const CliResult local = granlab_cli({"run", "c.json", "-o", "local", "-q", "-t", "2"}, d);
+  REQUIRE(local.status == 0);
+  if (geteuid() == 0) setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1), setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  const std::vector<std::string> mpirun = {GRANLAB_TEST_MPIEXEC, "--oversubscribe", "-n", "3", GRANLAB_BINARY,
+                                           "run", "c.json", "-q", "-t", "1", "-o"};
+  auto with_output = [&](const std::string& out) {
+    std::vector<std::string> a = mpirun;
+    a.push_back(out);
+    return a;
+  };
+  {
+    const int rc = wait_status(start_program(with_output("mpi"), d, d / "mpi.log"));
+    INFO(read_text(d / "mpi.log"));
+    REQUIRE(rc == 0);
+    same_bytes_as_local(d, d / "mpi");
+  }
+  // rank 1 SIGKILLed once a run is under way: the job ends, no run looks complete that is not
+  const pid_t job = start_program(with_output("killed"), d, d / "killed.log");
+  std::vector<pid_t> victims;
+  for (int k = 0; k < 400 && victims.empty(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    if (fs::exists(d / "killed")) victims = ranks_named(1);
+  }
+  REQUIRE_FALSE(victims.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (pid_t v : victims) kill(v, SIGKILL);
+  const int killed = wait_status(job);
+  INFO(read_text(d / "killed.log"));
+  CHECK(killed != 0);
+  for (const std::string& r : kFourRuns)
+    if (fs::exists(d / "killed" / r / "summary.json")) CHECK(read_text(d / "killed" / r / "macro.csv") == read_text(d / "local" / r / "macro.csv"));
+  const int rc = wait_status(start_program(with_output("killed"), d, d / "rerun.log"));
+  INFO(read_text(d / "rerun.log"));
+  REQUIRE(rc == 0);
+  same_bytes_as_local(d, d / "killed");
+}
+#endif
