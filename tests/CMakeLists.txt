@@ -29,6 +29,14 @@ set(granlab_slow_tests
   test_servo.cpp
   test_checkpoint.cpp
   test_cluster.cpp)
+# ctest splits a discovered name at ';', and the pieces then match no case and "pass":
+# a test name with one would silently never run
+foreach(f ${granlab_fast_tests} ${granlab_slow_tests})
+  file(STRINGS ${f} bad REGEX "TEST_CASE\\(\"[^\"]*;")
+  if(bad)
+    message(FATAL_ERROR "${f}: a TEST_CASE name holds ';', which ctest would split: ${bad}")
+  endif()
+endforeach()
 if(GRANLAB_SANITIZE)
   add_executable(granlab_tests ${granlab_fast_tests})
 else()

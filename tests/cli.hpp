@@ -20,28 +20,36 @@ struct CliResult {
   std::string out;  // what it wrote to stdout (granlab_cli only)
 };
 
-// Starts `granlab ARGS...` in `cwd` with stderr into `err_file` (and stdout into
-// `out_file`, or discarded); returns its pid.
-inline pid_t start_granlab(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+// Starts ARGV[0] (a path, or a name found on PATH) in `cwd` with stderr into `err_file`
+// and stdout into `out_file` (the same file: both into it; empty: discarded); returns its pid.
+inline pid_t start_program(std::vector<std::string> argv_s, const std::filesystem::path& cwd,
                            const std::filesystem::path& err_file, const std::filesystem::path& out_file = {}) {
-  std::vector<std::string> argv_s = {GRANLAB_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
   const std::string where = cwd.string(), err = err_file.string();
+  const bool same = out_file == err_file;
   const std::string out = out_file.empty() ? std::string("/dev/null") : out_file.string();
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) dup2(fd, STDERR_FILENO);
-    const int ofd = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int ofd = same ? fd : open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (ofd >= 0) dup2(ofd, STDOUT_FILENO);
     if (chdir(where.c_str()) != 0) _exit(126);
     std::vector<char*> argv;
     for (std::string& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
-    execv(argv[0], argv.data());
+    execvp(argv[0], argv.data());
     _exit(127);
   }
   return pid;
+}
+
+// Starts `granlab ARGS...` in `cwd` with stderr into `err_file` (and stdout into
+// `out_file`, or discarded); returns its pid.
+inline pid_t start_granlab(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+                           const std::filesystem::path& err_file, const std::filesystem::path& out_file = {}) {
+  std::vector<std::string> argv = {GRANLAB_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return start_program(argv, cwd, err_file, out_file);
 }
 
 inline std::string read_text(const std::filesystem::path& f) {

@@ -28,39 +28,6 @@ Json summary_less_timings(const fs::path& run) {
   return s;
 }
 
-// Starts `bash SCRIPT` in `cwd` as array task `task` with one CPU, stdout and stderr to `log`.
-pid_t start_array_task(const fs::path& script, long task, const fs::path& cwd, const fs::path& log) {
-  const std::string s = script.string(), where = cwd.string(), l = log.string(), id = std::to_string(task);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = open(l.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) dup2(fd, STDERR_FILENO), dup2(fd, STDOUT_FILENO);
-    if (chdir(where.c_str()) != 0) _exit(126);
-    setenv("SLURM_ARRAY_TASK_ID", id.c_str(), 1);
-    setenv("SLURM_CPUS_PER_TASK", "1", 1);
-    execlp("bash", "bash", s.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
-}
-
-// Starts ARGV[0] (found on PATH) in `cwd`, stdout and stderr to `log`.
-pid_t start_program(std::vector<std::string> argv_s, const fs::path& cwd, const fs::path& log) {
-  const std::string where = cwd.string(), l = log.string();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = open(l.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) dup2(fd, STDERR_FILENO), dup2(fd, STDOUT_FILENO);
-    if (chdir(where.c_str()) != 0) _exit(126);
-    std::vector<char*> argv;
-    for (std::string& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execvp(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
 // The campaign of both cases: four short runs of the lab tests' specimen (two seeds, two
 // strains), checkpointed every 500 steps, and its runs' names.
 Json four_runs() {
@@ -72,6 +39,21 @@ Json four_runs() {
 // in the campaign's order (the array's task indices)
 const std::vector<std::string> kFourRuns = {"seed=5_axial_strain=0.006", "seed=6_axial_strain=0.006",
                                             "seed=5_axial_strain=0.01", "seed=6_axial_strain=0.01"};
+
+// Starts `bash SCRIPT` as Slurm starts array task `task` on one CPU (through env(1): no shell).
+pid_t start_array_task(const fs::path& script, long task, const fs::path& cwd, const fs::path& log) {
+  return start_program({"env", "SLURM_ARRAY_TASK_ID=" + std::to_string(task), "SLURM_CPUS_PER_TASK=1", "bash", script.string()},
+                       cwd, log, log);
+}
+
+// A scratch folder holding the four-run campaign (c.json) and its runs by the local runner (local/).
+fs::path with_local_reference(const std::string& name) {
+  const fs::path d = scratch("cluster", name);
+  std::ofstream(d / "c.json") << four_runs().dump(1);
+  const CliResult local = granlab_cli({"run", "c.json", "-o", "local", "-q", "-t", "2"}, d);
+  REQUIRE(local.status == 0);
+  return d;
+}
 
 void same_bytes_as_local(const fs::path& d, const fs::path& other) {
   for (const std::string& r : kFourRuns) {
@@ -96,13 +78,9 @@ TEST_CASE("shell_quoted makes one bash word of any string", "[slurm]") {
   CHECK(shell_quoted("") == "''");
 }
 
-TEST_CASE("a Slurm array's tasks, run one by one as Slurm would, give the local runner's bytes; a killed task resubmitted completes its run",
+TEST_CASE("a Slurm array's tasks, run one by one as Slurm would, give the local runner's bytes, and a killed task resubmitted completes its run",
           "[slurm][campaign]") {
-  const fs::path d = scratch("cluster", "slurm");
-  std::ofstream(d / "c.json") << four_runs().dump(1);
-
-  const CliResult local = granlab_cli({"run", "c.json", "-o", "local", "-q", "-t", "2"}, d);
-  REQUIRE(local.status == 0);
+  const fs::path d = with_local_reference("slurm");
 
   // a folder name that would run commands if it reached a shell unquoted
   const std::string name = "arr it's $(touch PWNED) `touch PWNED2`";
@@ -141,18 +119,7 @@ TEST_CASE("a Slurm array's tasks, run one by one as Slurm would, give the local 
   CHECK(beyond.status == 2);
   CHECK(beyond.err.find("--task") != std::string::npos);
   // outside an array the script refuses to start
-  const int bare = wait_status([&] {
-    const std::string s = script.string();
-    const pid_t pid = fork();
-    if (pid == 0) {
-      unsetenv("SLURM_ARRAY_TASK_ID");
-      const int fd = open("/dev/null", O_WRONLY);
-      if (fd >= 0) dup2(fd, STDERR_FILENO);
-      execlp("bash", "bash", s.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    return pid;
-  }());
+  const int bare = wait_status(start_program({"env", "-u", "SLURM_ARRAY_TASK_ID", "bash", script.string()}, d, d / "bare.log", d / "bare.log"));
   CHECK(bare != 0);
 }
 
@@ -176,12 +143,9 @@ std::vector<pid_t> ranks_named(int rank) {
   return out;
 }
 
-TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's bytes; a rank killed, then a rerun, completes it",
+TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's bytes, and a rank killed then a rerun completes it",
           "[mpi][campaign]") {
-  const fs::path d = scratch("cluster", "mpi");
-  std::ofstream(d / "c.json") << four_runs().dump(1);
-  const CliResult local = granlab_cli({"run", "c.json", "-o", "local", "-q", "-t", "2"}, d);
-  REQUIRE(local.status == 0);
+  const fs::path d = with_local_reference("mpi");
   if (geteuid() == 0) setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1), setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
   const std::vector<std::string> mpirun = {GRANLAB_TEST_MPIEXEC, "--oversubscribe", "-n", "3", GRANLAB_BINARY,
                                            "run", "c.json", "-q", "-t", "1", "-o"};
@@ -191,13 +155,13 @@ TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's
     return a;
   };
   {
-    const int rc = wait_status(start_program(with_output("mpi"), d, d / "mpi.log"));
+    const int rc = wait_status(start_program(with_output("mpi"), d, d / "mpi.log", d / "mpi.log"));
     INFO(read_text(d / "mpi.log"));
     REQUIRE(rc == 0);
     same_bytes_as_local(d, d / "mpi");
   }
   // rank 1 SIGKILLed once a run is under way: the job ends, no run looks complete that is not
-  const pid_t job = start_program(with_output("killed"), d, d / "killed.log");
+  const pid_t job = start_program(with_output("killed"), d, d / "killed.log", d / "killed.log");
   std::vector<pid_t> victims;
   for (int k = 0; k < 400 && victims.empty(); ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
@@ -211,7 +175,7 @@ TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's
   CHECK(killed != 0);
   for (const std::string& r : kFourRuns)
     if (fs::exists(d / "killed" / r / "summary.json")) CHECK(read_text(d / "killed" / r / "macro.csv") == read_text(d / "local" / r / "macro.csv"));
-  const int rc = wait_status(start_program(with_output("killed"), d, d / "rerun.log"));
+  const int rc = wait_status(start_program(with_output("killed"), d, d / "rerun.log", d / "rerun.log"));
   INFO(read_text(d / "rerun.log"));
   REQUIRE(rc == 0);
   same_bytes_as_local(d, d / "killed");
