@@ -26,6 +26,9 @@ namespace {
 
 bool g_mpi = false;
 constexpr int kTagAsk = 1, kTagRun = 2;
+// how often a waiting rank looks: Open MPI's blocking calls spin, taking a core from the
+// ranks that run (measured on rank 0: 1.19-1.24x the one-machine pool's time, 1.05x polling)
+constexpr std::chrono::milliseconds kPoll{20};
 
 int env_int(const char* name) {
   const char* v = std::getenv(name);
@@ -76,13 +79,12 @@ int run_campaign_over_mpi(const std::vector<CampaignRun>& runs, const Json& camp
     long next = 0;
     int stopped = 0;
     while (stopped < size - 1) {
-      // waiting by polling every 20 ms: a blocking receive spins, and would take a core
-      // from the ranks that run (measured: 20 % slower on 2 cores)
+      // waiting by polling (kPoll)
       int last = 0, arrived = 0;
       MPI_Status st;
       MPI_Request req;
       MPI_Irecv(&last, 1, MPI_INT, MPI_ANY_SOURCE, kTagAsk, MPI_COMM_WORLD, &req);
-      while (MPI_Test(&req, &arrived, &st), !arrived) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      while (MPI_Test(&req, &arrived, &st), !arrived) std::this_thread::sleep_for(kPoll);
       if (last > status) status = last;
       // a run that failed does not stop the others; an interrupted rank gets no more
       long give = next < static_cast<long>(runs.size()) && last < kInterruptedStatus ? next++ : -1;
@@ -116,7 +118,12 @@ int run_campaign_over_mpi(const std::vector<CampaignRun>& runs, const Json& camp
       if (last > status) status = last;
     }
   }
-  MPI_Allreduce(MPI_IN_PLACE, &status, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  // the campaign's status on every rank; a rank done early waits here by polling too, so
+  // as not to spin on a core a rank still running could use
+  MPI_Request req;
+  int done = 0;
+  MPI_Iallreduce(MPI_IN_PLACE, &status, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD, &req);
+  while (MPI_Test(&req, &done, MPI_STATUS_IGNORE), !done) std::this_thread::sleep_for(kPoll);
   finish_mpi();
   return status;
 }
