@@ -179,6 +179,75 @@ std::vector<Vec3> normals_around(const Vec3& n, double spread, double step) {
   return out;
 }
 
+double median_of(std::vector<double> v) {
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + m, v.end());
+  if (v.size() % 2) return v[m];
+  return 0.5 * (v[m] + *std::max_element(v.begin(), v.begin() + m));
+}
+
+// The full width at half maximum of the profile of w across band b (band.hpp, step 6),
+// over the particles in `use`; 0 when the profile has no readable peak.
+double profile_width(const std::vector<Vec3>& x, const std::vector<double>& w, const std::vector<char>& use, const Band& b,
+                     double d50) {
+  const double bin = 0.5 * d50;
+  double lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (use[i]) {
+      const double s = b.normal.dot(x[i]) - b.offset;
+      lo = std::min(lo, s), hi = std::max(hi, s);
+    }
+  if (!(hi > lo)) return 0;
+  const int nb = static_cast<int>((hi - lo) / bin) + 1;
+  std::vector<std::vector<double>> in_bin(nb);
+  for (size_t i = 0; i < x.size(); ++i)
+    if (use[i]) in_bin[std::min(nb - 1, static_cast<int>((b.normal.dot(x[i]) - b.offset - lo) / bin))].push_back(w[i]);
+  constexpr size_t kLeast = 5;  // a median of fewer particles is noise
+  std::vector<double> median(nb, NAN);
+  for (int k = 0; k < nb; ++k)
+    if (in_bin[k].size() >= kLeast) median[k] = median_of(in_bin[k]);
+  std::vector<double> smooth(nb, NAN), centre(nb);
+  for (int k = 0; k < nb; ++k) {
+    centre[k] = lo + (k + 0.5) * bin;
+    double sum = 0;
+    int count = 0;
+    for (int j = std::max(0, k - 1); j <= std::min(nb - 1, k + 1); ++j)
+      if (std::isfinite(median[j])) sum += median[j], ++count;
+    if (std::isfinite(median[k])) smooth[k] = sum / count;
+  }
+  int peak = -1;
+  std::vector<double> far, outside;
+  for (int k = 0; k < nb; ++k) {
+    if (!std::isfinite(smooth[k])) continue;
+    const double s = std::abs(centre[k]);
+    if (s < 0.5 * b.thickness && (peak < 0 || smooth[k] > smooth[peak])) peak = k;
+    if (s > b.thickness) far.push_back(smooth[k]);
+    if (s > 0.5 * b.thickness) outside.push_back(smooth[k]);
+  }
+  if (peak < 0 || outside.empty()) return 0;
+  const double background = median_of(far.size() >= 3 ? far : outside);
+  if (!(smooth[peak] > background)) return 0;
+  const double half = background + 0.5 * (smooth[peak] - background);
+  // the distance from the peak to where the profile first falls below half, one side
+  auto reach = [&](int step) -> double {
+    int last = peak;
+    for (int k = peak + step; k >= 0 && k < nb; k += step) {
+      if (!std::isfinite(smooth[k])) continue;
+      if (smooth[k] < half) {
+        const double t = (smooth[last] - half) / (smooth[last] - smooth[k]);
+        return std::abs(centre[last] + t * (centre[k] - centre[last]) - centre[peak]);
+      }
+      last = k;
+    }
+    return NAN;
+  };
+  const double left = reach(-1), right = reach(+1);
+  if (std::isfinite(left) && std::isfinite(right)) return left + right;
+  if (std::isfinite(left)) return 2 * left;
+  if (std::isfinite(right)) return 2 * right;
+  return 0;
+}
+
 struct Detector {
   const RotationField& f;
   const BandOptions& opt;
@@ -293,7 +362,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
   const Detector det{f, opt, rep.d50};
   const std::vector<char> all(n, 1);
   // the last bar of detection (band.hpp, step 3): the band's grains rotate
-  auto judge = [&](Band& b, const std::vector<double>& w, const std::vector<char>& use) {
+  auto judge = [&](Band& b, const std::vector<double>& w, const std::vector<char>& use, int axis) {
     double si = 0, so = 0;
     long ni = 0, no = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -303,6 +372,21 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     }
     b.rotation_ratio = ni > 0 && no > 0 && so > 0 ? (si / ni) / (so / no) : 0.0;
     b.detected = b.detected && b.rotation_ratio >= opt.min_rotation_ratio;
+    if (b.eta2 > 0) {
+      // the profile of the rotation along the band's mean spin (about the view's normal
+      // in a view, with the band's sense), signed, so that the spin-free grains' noise
+      // averages out instead of adding to the magnitude
+      Vec3 mean = Vec3::Zero();
+      for (size_t i = 0; i < n; ++i)
+        if (use[i] && b.contains(f.position[i])) mean += f.rotation[i];
+      Vec3 along = Vec3::Zero();
+      if (axis >= 0) along[axis] = mean[axis] < 0 ? -1.0 : 1.0;
+      else if (mean.norm() > 0) along = mean.normalized();
+      std::vector<double> spin(n);
+      for (size_t i = 0; i < n; ++i) spin[i] = f.rotation[i].dot(along);
+      b.width = profile_width(f.position, spin, use, b, rep.d50);
+      b.width_d50 = b.width / rep.d50;
+    }
   };
 
   const int axes[3][3] = {{1, 0, 2}, {2, 0, 1}, {2, 1, 0}};  // horizontal, vertical, normal
@@ -324,7 +408,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     };
     vb.best = det.find(u, all, coarse, true, vb.horizontal, vb.vertical, opt.seed + k);
     finish(vb.best);
-    judge(vb.best, w, all);
+    judge(vb.best, w, all, vb.normal_axis);
     if (vb.best.significant && opt.half_samples > 1) {
       // the angle's spread: the same search on random halves of the particles
       std::vector<double> incl;
@@ -350,7 +434,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
     for (size_t i = 0; i < n; ++i) outside[i] = !vb.best.contains(f.position[i]);
     Band second = det.find(u, outside, coarse, true, vb.horizontal, vb.vertical, opt.seed + 10 + k);
     finish(second);
-    judge(second, w, outside);
+    judge(second, w, outside, vb.normal_axis);
     double apart = std::abs(second.direction_deg - vb.best.direction_deg);
     apart = std::min(apart, 180.0 - apart);
     if (second.detected && apart > 20.0) {
@@ -364,7 +448,7 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
   for (size_t i = 0; i < n; ++i) w[i] = f.rotation[i].norm();
   rep.plane = det.find(without_height_profile(ranks(w), f.position, 0, rep.d50, opt.remove_height_profile), all,
                        fibonacci_half_sphere(opt.directions_3d), false, 0, 0, opt.seed + 100);
-  judge(rep.plane, w, all);
+  judge(rep.plane, w, all, -1);
   rep.plane.inclination_deg = std::acos(std::min(1.0, std::abs(rep.plane.normal[0]))) * kDeg;
 
   const bool x13 = rep.views[1].best.detected;

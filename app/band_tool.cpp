@@ -26,6 +26,7 @@ Json band_json(const Band& b) {
           {"direction_deg", b.direction_deg},
           {"inclination_range_deg", b.has_range ? Json::array({b.inclination_range[0], b.inclination_range[1]}) : Json(nullptr)},
           {"thickness_d50", b.thickness_d50},
+          {"width_fwhm_d50", b.width > 0 ? Json(b.width_d50) : Json(nullptr)},
           {"confidence", b.confidence},
           {"rotation_ratio", b.rotation_ratio},
           {"z", b.z},
@@ -111,9 +112,10 @@ void plot_rotation_map(const fs::path& dir, const BandSource& s, const ViewBands
   if (v.best.significant) {
     write_band_lines(lines, v.best, v, centre, d50, reach);
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s %.1f deg (halves %.0f-%.0f) to %s, %.1f d50, confidence %.3f (z %.0f), rotation %.1fx",
+    std::snprintf(buf, sizeof buf, "%s %.1f deg (halves %.0f-%.0f) to %s, slab %.1f d50, FWHM %.1f d50, confidence %.3f (z %.0f), rotation %.1fx",
                   v.best.detected ? "band" : "weak band", v.best.inclination_deg, v.best.inclination_range[0],
-                  v.best.inclination_range[1], axis_names[v.horizontal], v.best.thickness_d50, v.best.confidence, v.best.z,
+                  v.best.inclination_range[1], axis_names[v.horizontal], v.best.thickness_d50, v.best.width_d50,
+                  v.best.confidence, v.best.z,
                   v.best.rotation_ratio);
     label = buf;
     if (v.second.detected) {

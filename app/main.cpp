@@ -213,9 +213,10 @@ int granlab_main(int argc, char** argv, bool mpi) {
         std::fprintf(stderr, "granlab band: no band found (pattern %s) -> %s\n", j["pattern"].get<std::string>().c_str(),
                      band_dir.c_str());
       else
-        std::fprintf(stderr, "granlab band: %s band at %.1f deg, %.1f d50 thick, confidence %.2f, pattern %s -> %s\n",
+        std::fprintf(stderr, "granlab band: %s band at %.1f deg, slab %.1f d50, FWHM %.1f d50, confidence %.2f, pattern %s -> %s\n",
                      b["from"].get<std::string>().c_str(), b["inclination_deg"].get<double>(),
-                     b["thickness_d50"].get<double>(), b["confidence"].get<double>(),
+                     b["thickness_d50"].get<double>(), b["width_fwhm_d50"].is_number() ? b["width_fwhm_d50"].get<double>() : 0.0,
+                     b["confidence"].get<double>(),
                      j["pattern"].get<std::string>().c_str(), band_dir.c_str());
     }
     if (report->parsed()) {

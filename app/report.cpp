@@ -153,7 +153,7 @@ struct Row {
 const std::vector<std::string>& table_header() {
   static const std::vector<std::string> h = {
       "run", "b target", "b measured", "sigma3 (kPa)", "sigma3 faces", "shape", "mu_r", "e0", "phi_max (deg)", "psi_max (deg)",
-      "band angle (deg)", "thickness (d50)", "confidence", "pattern", "Zm end", "Mohr-Coulomb", "Roscoe", "Arthur"};
+      "band angle (deg)", "slab (d50)", "FWHM (d50)", "confidence", "pattern", "Zm end", "Mohr-Coulomb", "Roscoe", "Arthur"};
   return h;
 }
 
@@ -194,7 +194,7 @@ Row table_row(const RunInfo& r) {
            std::isnan(sigma3) ? "-" : fmt(sigma3 / 1e3, "%.0f"), sigma3_faces(r.config), shapes(r.config),
            rolling_friction(r.config), fmt(get(s, "e0"), "%.3f"),
            fmt(get(s, "phi_max_deg")), fmt(get(s, "psi_max_deg")),
-           band_angle(b), fmt(get(shown, "thickness_d50")), fmt(get(shown, "confidence"), "%.3f"),
+           band_angle(b), fmt(get(shown, "thickness_d50")), fmt(get(shown, "width_fwhm_d50")), fmt(get(shown, "confidence"), "%.3f"),
            b.is_object() ? b.value("pattern", std::string("-")) : "-", zm, fmt(get(th, "mohr_coulomb_deg")),
            fmt(get(th, "roscoe_deg")), fmt(get(th, "arthur_deg"))}};
 }

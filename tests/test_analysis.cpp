@@ -159,6 +159,7 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
   CHECK(v["detected"].get<bool>());
   CHECK(std::abs(v["inclination_deg"].get<double>() - 60) < 2);
   CHECK(std::abs(v["thickness_d50"].get<double>() - 6) < 1.2);
+  CHECK(std::abs(v["width_fwhm_d50"].get<double>() - 6) < 1.2);
   CHECK(v.contains("confidence"));
   CHECK(v["rotation_ratio"].get<double>() > 2);  // about 0.2 / 0.04 about X2
   CHECK(j["pattern"] == "prism");

@@ -20,13 +20,15 @@ constexpr double kRad = std::numbers::pi / 180.0;
 
 struct PlantedBand {
   Vec3 normal;   // unit
-  double thickness;
-  Vec3 spin;     // rotation vector added inside the band, rad
+  double thickness;  // sharp: the band's width; gaussian: the full width at half maximum
+  Vec3 spin;     // rotation vector added inside the band (at its mid-plane when gaussian), rad
+  bool gaussian = false;  // the spin falls off as a Gaussian of the distance from the mid-plane
 };
 
 // Particles of diameter 1 on a jittered unit grid in a box of n1 x n2 x n3 (X1, X2, X3)
 // around the origin; background rotations N(0, 0.05) per component; inside each planted
-// band its spin, scaled by a factor of N(1, 0.5).
+// band its spin, scaled by a factor of N(1, 0.5) (a Gaussian band: its spin times
+// exp(-4 ln 2 s^2 / FWHM^2) at distance s from its mid-plane, on every particle).
 RotationField synthetic_field(int n1, int n2, int n3, const std::vector<PlantedBand>& bands, uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 1.0);
@@ -37,8 +39,13 @@ RotationField synthetic_field(int n1, int n2, int n3, const std::vector<PlantedB
       for (int k = 0; k < n3; ++k) {
         const Vec3 x(i - 0.5 * (n1 - 1) + jitter(rng), j - 0.5 * (n2 - 1) + jitter(rng), k - 0.5 * (n3 - 1) + jitter(rng));
         Vec3 r(0.05 * noise(rng), 0.05 * noise(rng), 0.05 * noise(rng));
-        for (const PlantedBand& b : bands)
-          if (std::abs(b.normal.dot(x)) < 0.5 * b.thickness) r += b.spin * (1 + 0.5 * noise(rng));
+        for (const PlantedBand& b : bands) {
+          const double s = b.normal.dot(x);
+          if (b.gaussian)
+            r += b.spin * (1 + 0.5 * noise(rng)) * std::exp(-4 * std::numbers::ln2 * s * s / (b.thickness * b.thickness));
+          else if (std::abs(s) < 0.5 * b.thickness)
+            r += b.spin * (1 + 0.5 * noise(rng));
+        }
         f.position.push_back(x);
         f.rotation.push_back(r);
         f.diameter.push_back(1.0);
@@ -74,6 +81,26 @@ TEST_CASE("planted bands: inclination within 2 deg and thickness within 20 %", "
       CHECK(std::abs(v.best.thickness_d50 - h) < 0.2 * h);
       CHECK_FALSE(v.second.detected);
       CHECK(r.pattern == "prism");
+    }
+}
+
+// The slab that splits the ranks best is the band on a sharp-edged band but 1.4-1.8x the
+// full width at half maximum on a smooth one; the profile width (band.hpp, step 6) reads
+// both as the width a reader means, within 20 %.
+TEST_CASE("the profile width reads smooth and sharp-edged bands within 20 %", "[band]") {
+  for (bool gaussian : {false, true})
+    for (double fwhm : {5.0, 7.0, 9.0}) {
+      PlantedBand planted = x13_band(60, fwhm);
+      planted.gaussian = gaussian;
+      const RotationField f = synthetic_field(50, 6, 50, {planted}, static_cast<uint32_t>(fwhm * 10 + gaussian));
+      const BandReport r = detect_bands(f);
+      const ViewBands& v = r.views[1];
+      std::printf("planted %s %.0f d50 at 60 deg: slab %5.2f d50, profile width %5.2f d50, at %.1f deg\n",
+                  gaussian ? "Gaussian (FWHM)" : "sharp-edged", fwhm, v.best.thickness_d50, v.best.width_d50,
+                  v.best.inclination_deg);
+      REQUIRE(v.best.detected);
+      CHECK(std::abs(v.best.inclination_deg - 60) < 3.0);
+      CHECK(std::abs(v.best.width_d50 - fwhm) < 0.2 * fwhm);
     }
 }
 
@@ -145,6 +172,7 @@ TEST_CASE("a prism and a pyramid are told apart, and the 3D plane is fitted", "[
               prism.plane.normal.y(), prism.plane.normal.z(), angle, prism.plane.thickness_d50);
   CHECK(angle < 3.0);
   CHECK(std::abs(prism.plane.thickness_d50 - 6) < 1.2);
+  CHECK(std::abs(prism.plane.width_d50 - 6) < 1.2);  // the profile along the mean spin, in 3D
 }
 
 TEST_CASE("theory angles and the volume median diameter", "[band]") {
