@@ -51,24 +51,33 @@ inline void small_sincos(double x, double& s, double& c) {
   }
 }
 
-// Rotation of a body-frame angular momentum and the orientation about principal axis k
+// Rotation of a body-frame angular momentum and the orientation about principal axis K
 // by the angle the free rotor turns in time h (one factor of the symplectic splitting of
-// Dullweber, Leimkuhler & McLachlan 1997).
-inline void rotate_about_axis(int k, double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
-  const double half = 0.5 * h * l_body[k] * inv_inertia[k];
+// Dullweber, Leimkuhler & McLachlan 1997). The axis is a template argument, so the
+// factor's quaternion (cos, sin e_K) is multiplied in as the four two-term sums it
+// reduces to, with no stores and loads through a runtime index: the same roundings as
+// the full product q * (cos, sin e_K), whose other terms are exact zeros.
+template <int K>
+inline void rotate_about_axis(double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
+  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
+  const double half = 0.5 * h * l_body[K] * inv_inertia[K];
   double sh, ch;
   small_sincos(half, sh, ch);
   const double c = 1 - 2 * sh * sh, s = 2 * sh * ch;  // the full angle
-  const int i = (k + 1) % 3, j = (k + 2) % 3;
-  // the body turns by +theta about e_k, so its momentum seen from the body turns by -theta
-  const double li = l_body[i], lj = l_body[j];
-  l_body[i] = c * li + s * lj;
-  l_body[j] = -s * li + c * lj;
-  Quat r(ch, 0, 0, 0);
-  r.vec()[k] = sh;
-  q = q * r;
+  // the body turns by +theta about e_K, so its momentum seen from the body turns by -theta
+  const double li = l_body[I], lj = l_body[J];
+  l_body[I] = c * li + s * lj;
+  l_body[J] = -s * li + c * lj;
+  const double w = q.w(), a[3] = {q.x(), q.y(), q.z()};
+  double b[3];
+  b[K] = w * sh + a[K] * ch;
+  b[I] = a[I] * ch + a[J] * sh;
+  b[J] = a[J] * ch - a[I] * sh;
+  q = Quat(w * ch - a[K] * sh, b[0], b[1], b[2]);
 }
 
+// The sign of x as -1, 0 or +1.
+inline double sign_of(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
 
 }  // namespace
 
@@ -129,6 +138,20 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
   damping_work += damp;
 }
 
+void World::prepare_motion_constants() {
+  const int n = body_count();
+  if (motion_.dt == settings.dt && motion_.dt_over_mass.size() == static_cast<size_t>(n)) return;
+  motion_.dt = settings.dt;
+  motion_.dt_over_mass.resize(n);
+  motion_.inv_inertia.resize(n);
+  motion_.isotropic.resize(n);
+  for (int i = 0; i < n; ++i) {
+    motion_.dt_over_mass[i] = settings.dt / mass[i];
+    motion_.inv_inertia[i] = inertia[i].cwiseInverse();
+    motion_.isotropic[i] = inertia[i][0] == inertia[i][1] && inertia[i][1] == inertia[i][2];
+  }
+}
+
 // Gathers each body's contact forces and advances it (one pass over the bodies: the
 // forces are summed and used while the body's data is in cache).
 void World::move_bodies() {
@@ -137,6 +160,8 @@ void World::move_bodies() {
   const Vec3 g = settings.gravity;
   const GlobalDamping model = settings.damping;
   const double alpha = settings.damping_coefficient;
+  const bool gravity = !g.isZero(0.0);  // without it the gravity work adds exact zeros
+  prepare_motion_constants();
   // the point loads, summed per body in their order (deterministic)
   const bool external = !point_loads.empty();
   if (external) {
@@ -164,25 +189,24 @@ void World::move_bodies() {
       Vec3 f_damp = Vec3::Zero(), t_damp = Vec3::Zero();
       if (model == GlobalDamping::local) {
         for (int k = 0; k < 3; ++k) {
-          f_damp[k] = -alpha * std::abs(f[k]) * (v_old[k] > 0 ? 1.0 : (v_old[k] < 0 ? -1.0 : 0.0));
-          t_damp[k] = -alpha * std::abs(t[k]) * (w_old[k] > 0 ? 1.0 : (w_old[k] < 0 ? -1.0 : 0.0));
+          f_damp[k] = -alpha * std::abs(f[k]) * sign_of(v_old[k]);
+          t_damp[k] = -alpha * std::abs(t[k]) * sign_of(w_old[k]);
         }
       } else if (model == GlobalDamping::viscous) {
         f_damp = -alpha * m * v_old;
         t_damp = -alpha * ang_momentum[i];
       }
-      const Vec3 v_new = v_old + (dt / m) * (f + f_damp);
+      const Vec3 v_new = v_old + motion_.dt_over_mass[i] * (f + f_damp);
       velocity[i] = v_new;
       position[i] += dt * v_new;
-      work.gravity += m * g.dot(0.5 * (v_old + v_new)) * dt;
+      if (gravity) work.gravity += m * g.dot(0.5 * (v_old + v_new)) * dt;
 
       const Vec3 l_new = ang_momentum[i] + dt * (t + t_damp);
       ang_momentum[i] = l_new;
-      const Vec3 inv_i = inertia[i].cwiseInverse();
+      const Vec3& inv_i = motion_.inv_inertia[i];
       Quat q = orientation[i];
       Vec3 w_new;
-      const bool isotropic = inertia[i][0] == inertia[i][1] && inertia[i][1] == inertia[i][2];
-      if (isotropic) {
+      if (motion_.isotropic[i]) {
         // sphere (isotropic inertia): omega is parallel to L, one exact rotation
         w_new = l_new * inv_i[0];
         const double rate = w_new.norm();
@@ -195,11 +219,11 @@ void World::move_bodies() {
       } else {
         // free rigid-body rotation by the symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2)
         Vec3 lb = q.conjugate() * l_new;
-        rotate_about_axis(0, 0.5 * dt, inv_i, lb, q);
-        rotate_about_axis(1, 0.5 * dt, inv_i, lb, q);
-        rotate_about_axis(2, dt, inv_i, lb, q);
-        rotate_about_axis(1, 0.5 * dt, inv_i, lb, q);
-        rotate_about_axis(0, 0.5 * dt, inv_i, lb, q);
+        rotate_about_axis<0>(0.5 * dt, inv_i, lb, q);
+        rotate_about_axis<1>(0.5 * dt, inv_i, lb, q);
+        rotate_about_axis<2>(dt, inv_i, lb, q);
+        rotate_about_axis<1>(0.5 * dt, inv_i, lb, q);
+        rotate_about_axis<0>(0.5 * dt, inv_i, lb, q);
         w_new = q * lb.cwiseProduct(inv_i);
       }
       q.normalize();

@@ -286,6 +286,16 @@ class World {
   double max_overlap_ratio_seen_ = 0;
   double max_displacement_ = 0;        // m, bound on sub-sphere travel since the rebuild
   double max_stiffness_ = 0;           // N/m, max_contact_stiffness() frozen at finalize
+  // Per-body constants of the integration, derived from mass, inertia and dt (so not
+  // part of the saved state): made again whenever dt or the body count differs from
+  // the one they were made for, and after a load.
+  struct MotionConstants {
+    double dt = 0;                      // s, the time step they were made for (0: none)
+    std::vector<double> dt_over_mass;   // s/kg
+    std::vector<Vec3> inv_inertia;      // 1/(kg m^2), body frame
+    std::vector<char> isotropic;        // equal principal moments (a sphere): one exact rotation
+  } motion_;
+  void prepare_motion_constants();
 
   // Material pairs (a <= b) that can touch: a body material with a body or wall material.
   std::vector<std::pair<size_t, size_t>> meeting_materials() const;

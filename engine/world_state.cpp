@@ -67,6 +67,7 @@ void World::load(StateReader& in) {
   templates.resize(in.get<uint64_t>());
   for (ClumpTemplate& t : templates) template_fields(in, t);
   state_fields(in, *this);
+  motion_ = {};  // derived from the loaded bodies at the next step
 }
 
 }  // namespace granlab
