@@ -69,6 +69,7 @@ class Laboratory {
     copt_.threads = opt.threads;
     copt_.jobs = opt.jobs;
     copt_.log_runs = false;
+    runner_ = opt.runner ? opt.runner : CampaignRunner(run_campaign);
   }
 
   // The run of test `id` in the model with `s` applied, on packing `seed`.
@@ -121,7 +122,7 @@ class Laboratory {
       runs.push_back(std::move(r));
     }
     std::fflush(nullptr);
-    run_campaign(runs, Json{{"calibration_runs", names}}, runs_dir_.string(), copt_);
+    runner_(runs, Json{{"calibration_runs", names}}, runs_dir_.string(), copt_);
     std::vector<std::optional<RunOutcome>> out;
     for (const std::string& n : names) {
       const fs::path d = runs_dir_ / n;
@@ -142,6 +143,7 @@ class Laboratory {
   const std::map<std::string, MeasuredTest>& data_;
   fs::path runs_dir_;
   CampaignOptions copt_;
+  CampaignRunner runner_;
   std::set<std::string> used_;
 };
 

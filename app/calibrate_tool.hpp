@@ -21,6 +21,8 @@
 // runs/. Format of CALIBRATION.json: app/config/calibrate_config.hpp.
 #pragma once
 
+#include "campaign.hpp"
+
 #include <string>
 
 namespace granlab {
@@ -29,6 +31,9 @@ struct CalibrateOptions {
   int threads = 0;       // cores in all (0: all)
   int jobs = 0;          // runs at a time (0: one per core)
   bool plots = true;     // gnuplot pictures in the report
+  // what runs each batch of evaluations: empty for run_campaign on this machine, or the
+  // MPI ranks' dispatcher (mpi_runner.hpp): the same runs, the same bytes
+  CampaignRunner runner;
 };
 
 // Returns 0 when done. Bad input: ConfigError or DataError before anything is written.

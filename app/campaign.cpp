@@ -195,6 +195,76 @@ std::vector<CampaignRun> expand_campaign(const Json& campaign) {
   return runs;
 }
 
+namespace {
+
+// The runs of `chosen` not complete in DIR (all with --force); `log`: a line per run skipped.
+std::vector<const CampaignRun*> runs_to_do(const std::vector<const CampaignRun*>& chosen, const std::string& dir,
+                                           const CampaignOptions& opt, bool log) {
+  std::vector<const CampaignRun*> todo;
+  for (const CampaignRun* rp : chosen) {
+    const CampaignRun& r = *rp;
+    std::string why;
+    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
+      if (log && opt.log_runs) std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
+      continue;
+    }
+    if (why == "was not written by granlab")
+      throw std::runtime_error((fs::path(dir) / r.name).string() + " " + why + ": left as it is (move it away)");
+    if (log && !why.empty()) std::fprintf(stderr, "granlab: %s %s: run again\n", r.name.c_str(), why.c_str());
+    todo.push_back(&r);
+  }
+  return todo;
+}
+
+// The runs to do grouped by their preparation's key (runs without a key left out).
+std::map<std::string, std::vector<const CampaignRun*>> preparation_groups(const std::vector<const CampaignRun*>& todo,
+                                                                         const CampaignOptions& opt) {
+  std::map<std::string, std::vector<const CampaignRun*>> groups;
+  if (!opt.share_preparation) return groups;
+  for (const CampaignRun* r : todo) {
+    const std::string key = preparation_key(*r);
+    if (!key.empty()) groups[key].push_back(r);
+  }
+  return groups;
+}
+
+// Prepares `first`'s specimen into p for the `sharing` runs that start from it; 0, or 1
+// with the reason printed.
+int prepare_logged(const CampaignRun& first, const PreparedSpecimen& p, size_t sharing, const std::function<void()>& tick) {
+  try {
+    prepare_to_folder(first.def, first.config, p, tick);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\ngranlab: the preparation shared by %zu runs (%s) failed: %s\n", sharing, first.name.c_str(), e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+std::vector<size_t> shared_preparations(const std::vector<CampaignRun>& runs, const std::string& dir,
+                                        const CampaignOptions& opt) {
+  std::vector<const CampaignRun*> all;
+  for (const CampaignRun& r : runs) all.push_back(&r);
+  std::vector<size_t> leaders;
+  for (const auto& [key, members] : preparation_groups(runs_to_do(all, dir, opt, false), opt))
+    if (members.size() >= 2 && !fs::exists(fs::path(dir) / ".prepared" / key / kPreparedFile))
+      leaders.push_back(static_cast<size_t>(members.front() - runs.data()));
+  std::sort(leaders.begin(), leaders.end());
+  return leaders;
+}
+
+int prepare_shared(const std::vector<CampaignRun>& runs, size_t leader, const std::string& dir) {
+  const CampaignRun& r = runs.at(leader);
+  const std::string key = preparation_key(r);
+  if (key.empty()) throw std::logic_error("prepare_shared: " + r.name + " has no shear stage last");
+  const fs::path root = fs::path(dir) / ".prepared";
+  open_collection_folder(root, "prepared specimens");
+  const PreparedSpecimen p{(root / key).string(), key};
+  if (fs::exists(fs::path(p.dir) / kPreparedFile)) return 0;
+  return prepare_logged(r, p, 0, {});
+}
+
 int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                  const CampaignOptions& opt) {
   if (opt.task >= static_cast<long>(runs.size()))
@@ -219,19 +289,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     std::ofstream(tmp) << campaign.dump(2) << '\n';
     fs::rename(tmp, fs::path(dir) / "campaign.json");
   }
-  std::vector<const CampaignRun*> todo;
-  for (const CampaignRun* rp : chosen) {
-    const CampaignRun& r = *rp;
-    std::string why;
-    if (!opt.force && run_complete(fs::path(dir) / r.name, r.config, why)) {
-      if (opt.log_runs) std::fprintf(stderr, "granlab: %s is complete, skipped\n", r.name.c_str());
-      continue;
-    }
-    if (why == "was not written by granlab")
-      throw std::runtime_error((fs::path(dir) / r.name).string() + " " + why + ": left as it is (move it away)");
-    if (!why.empty()) std::fprintf(stderr, "granlab: %s %s: run again\n", r.name.c_str(), why.c_str());
-    todo.push_back(&r);
-  }
+  const std::vector<const CampaignRun*> todo = runs_to_do(chosen, dir, opt, true);
   const int cores = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   const int jobs = std::max(1, std::min<int>(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size())));
   const bool single = jobs == 1;
@@ -248,31 +306,22 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   // Runs that differ only in their shear stage share one preparation: it runs once into
   // DIR/.prepared/KEY (the state at the shear stage's start, with its records), and each
   // of them starts from there, bit for bit as if it had prepared its own specimen.
-  std::map<std::string, std::vector<const CampaignRun*>> groups;
-  for (const CampaignRun* r : todo) {
-    const std::string key = opt.share_preparation && !task_mode ? preparation_key(*r) : std::string();
-    if (!key.empty()) groups[key].push_back(r);
-  }
+  // A task (an array task, an MPI rank's run) prepares none for others, but starts from
+  // one that is there: the ranks' dispatcher has them made first (shared_preparations).
   std::map<const CampaignRun*, PreparedSpecimen> prepared;
   std::vector<std::function<int()>> preparations;
   const fs::path prepared_root = fs::path(dir) / ".prepared";
-  for (const auto& [key, members] : groups) {
+  for (const auto& [key, members] : preparation_groups(todo, opt)) {
     const PreparedSpecimen p{(prepared_root / key).string(), key};
+    const bool there = fs::exists(fs::path(p.dir) / kPreparedFile);
     // one run alone prepares its own, unless an earlier campaign here left its specimen
-    if (members.size() < 2 && !fs::exists(fs::path(p.dir) / kPreparedFile)) continue;
+    if ((members.size() < 2 || task_mode) && !there) continue;
     for (const CampaignRun* r : members) prepared[r] = p;
-    if (fs::exists(fs::path(p.dir) / kPreparedFile)) continue;
+    if (there) continue;
     const CampaignRun* first = members.front();
-    preparations.push_back([&, first, p]() -> int {
+    preparations.push_back([&, first, p, n = members.size()]() -> int {
       omp_set_num_threads(std::max(1, cores / jobs));
-      try {
-        prepare_to_folder(first->def, first->config, p, single ? std::function<void()>() : share_cores);
-        return 0;
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "\ngranlab: the preparation shared by %zu runs (%s) failed: %s\n", members.size(),
-                     first->name.c_str(), e.what());
-        return 1;
-      }
+      return prepare_logged(*first, p, n, single ? std::function<void()>() : share_cores);
     });
   }
   if (!preparations.empty()) {

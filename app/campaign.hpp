@@ -11,6 +11,7 @@
 #include "config/json_reader.hpp"
 #include "config/run_config.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,8 @@ struct CampaignOptions {
   bool share_preparation = true;  // runs that differ only in their shear stage prepare once
   // >= 0: run only the run with this index in the campaign's order (a Slurm array task,
   // app/slurm.hpp): DIR held by a shared lock and the run by its own, so that the
-  // array's tasks write one campaign folder side by side; its own preparation
+  // array's tasks write one campaign folder side by side; its own preparation, or the
+  // shared one when DIR/.prepared/ holds it
   long task = -1;
 };
 
@@ -48,5 +50,18 @@ inline constexpr int kInterruptedStatus = 130;
 // (running it again continues from the checkpoints).
 int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                  const CampaignOptions& opt);
+
+// What runs a batch of runs (run_campaign, or the MPI ranks' dispatcher: mpi_runner.hpp).
+using CampaignRunner = std::function<int(const std::vector<CampaignRun>&, const Json&, const std::string&,
+                                         const CampaignOptions&)>;
+
+// For runners whose runs are tasks (MPI ranks): the runs (indices, ascending) that each
+// prepare a specimen which two or more of the runs not complete in DIR would share and
+// which DIR/.prepared/ does not hold yet. prepare_shared makes one of them there, as
+// run_campaign does before the runs that share it; a task then starts from it. Returns
+// 0, or 1 with the reason printed.
+std::vector<size_t> shared_preparations(const std::vector<CampaignRun>& runs, const std::string& dir,
+                                        const CampaignOptions& opt);
+int prepare_shared(const std::vector<CampaignRun>& runs, size_t leader, const std::string& dir);
 
 }  // namespace granlab

@@ -55,7 +55,7 @@ int granlab_main(int argc, char** argv, bool mpi) {
       ->check(CLI::ExistingFile);
   run->add_option("-o,--output", campaign_dir, "Output folder: one sub-folder per run")->required();
   run->add_option("-j,--jobs", jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
-  run->add_option("-t,--threads", threads, "Cores to use in all, shared by the runs in progress (default: all)")
+  run->add_option("-t,--threads", threads, "Cores to use in all, shared by the runs in progress (default: all; under mpirun: per rank)")
       ->check(CLI::PositiveNumber);
   run->add_flag("--force", force, "Rerun runs that are already complete");
   run->add_flag("-q,--quiet", quiet, "No progress lines");
@@ -128,7 +128,7 @@ int granlab_main(int argc, char** argv, bool mpi) {
       ->check(CLI::ExistingFile);
   calibrate->add_option("-o,--output", calibration_dir, "Output folder: calibration.json, report.html, plots/, runs/ (the cache)")->required();
   calibrate->add_option("-j,--jobs", cal_opt.jobs, "Runs at a time (default: one per core)")->check(CLI::PositiveNumber);
-  calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all)")->check(CLI::PositiveNumber);
+  calibrate->add_option("-t,--threads", cal_opt.threads, "Cores to use in all (default: all; under mpirun: per rank)")->check(CLI::PositiveNumber);
   calibrate->add_flag("--no-plots", cal_no_plots, "Skip the gnuplot pictures");
   calibrate->add_flag("--check", check_only, check_help);
 
@@ -140,8 +140,16 @@ int granlab_main(int argc, char** argv, bool mpi) {
     return rc == 0 ? 0 : 2;
   }
   try {
-    if (mpi && !run->parsed()) throw granlab::ConfigError("mpirun", "only granlab run spreads over MPI ranks");
+    if (mpi && !run->parsed() && !calibrate->parsed())
+      throw granlab::ConfigError("mpirun", "only granlab run and granlab calibrate spread over MPI ranks");
     if (calibrate->parsed()) {
+      if (mpi && check_only) throw granlab::ConfigError("--check", "not under mpirun (run it alone)");
+      if (mpi && granlab::mpi_rank() != 0) {
+        // a worker: runs the evaluations rank 0 hands out until the calibration is done
+        granlab::CampaignOptions worker;
+        worker.threads = cal_opt.threads;
+        return granlab::mpi_serve(worker);
+      }
       granlab::check_output_folder(calibration_dir, {calibration_file});
       if (check_only) {
         const granlab::CalibrationDef d = granlab::read_calibration(calibration_file);
@@ -150,7 +158,9 @@ int granlab_main(int argc, char** argv, bool mpi) {
         return 0;
       }
       cal_opt.plots = !cal_no_plots;
-      return granlab::run_calibration(calibration_file, calibration_dir, cal_opt);
+      if (!mpi) return granlab::run_calibration(calibration_file, calibration_dir, cal_opt);
+      cal_opt.runner = granlab::mpi_dispatch;
+      return granlab::mpi_release_workers(granlab::run_calibration(calibration_file, calibration_dir, cal_opt));
     }
     if (run->parsed()) {
       granlab::check_output_folder(campaign_dir, {campaign_file});

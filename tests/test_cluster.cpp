@@ -3,7 +3,8 @@
 // be started in CI), give the bytes of the local runner; a task killed and resubmitted
 // completes its run; the script quotes every path, so a folder name never reaches the
 // shell as code. MPI ranks (app/mpi_runner.hpp, when built with MPI): mpirun -n 3 gives
-// the same bytes, and a rank killed mid-campaign, then a rerun, completes the campaign.
+// the same bytes, and a rank killed mid-campaign, then a rerun, completes the campaign;
+// the same for a calibration, whose evaluations the ranks run.
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
 #include "app/slurm.hpp"
@@ -179,5 +180,55 @@ TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's
   INFO(read_text(d / "rerun.log"));
   REQUIRE(rc == 0);
   same_bytes_as_local(d, d / "killed");
+}
+
+TEST_CASE("mpirun -n 3 granlab calibrate hands its evaluations to the ranks with the local calibration's bytes, and a rank killed then a rerun gives them too",
+          "[mpi][calibrate]") {
+  const fs::path d = scratch("cluster", "mpi_calibrate");
+  const fs::path data = fs::path(GRANLAB_TEST_DATA) / "calibration";
+  for (const char* f : {"control.csv", "control_programme.csv", "model.json"}) fs::copy(data / f, d / f);
+  // the control calibration, cut short: three evaluations of the fit, one noise seed, one candidate
+  Json cal = read_json_file((data / "control.json").string());
+  cal["fit"]["max_evaluations"] = 3;
+  cal["model"]["noise_seeds"] = {6};
+  cal["effects"].erase("platen_friction");
+  std::ofstream(d / "small.json") << cal.dump(1);
+  REQUIRE(granlab_cli({"calibrate", "small.json", "-o", "local", "-t", "2", "--no-plots"}, d).status == 0);
+  const std::string local = read_text(d / "local" / "calibration.json");
+  if (geteuid() == 0) setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1), setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  auto mpirun = [&](const std::string& out) {
+    return std::vector<std::string>{GRANLAB_TEST_MPIEXEC, "--oversubscribe", "-n", "3", GRANLAB_BINARY, "calibrate",
+                                    "small.json", "-o", out, "-t", "1", "--no-plots"};
+  };
+  {
+    const int rc = wait_status(start_program(mpirun("mpi"), d, d / "mpi.log", d / "mpi.log"));
+    INFO(read_text(d / "mpi.log"));
+    REQUIRE(rc == 0);
+    CHECK(read_text(d / "mpi" / "calibration.json") == local);
+  }
+  // rank 1 SIGKILLed once some evaluations are cached: the job ends; the rerun reuses the
+  // cache and writes the same calibration
+  const pid_t job = start_program(mpirun("killed"), d, d / "killed.log", d / "killed.log");
+  std::vector<pid_t> victims;
+  auto cached = [&] {
+    long n = 0;
+    if (fs::exists(d / "killed" / "runs"))
+      for (const auto& e : fs::directory_iterator(d / "killed" / "runs")) n += fs::exists(e.path() / "summary.json");
+    return n;
+  };
+  for (int k = 0; k < 800 && victims.empty(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    if (cached() >= 2) victims = ranks_named(1);
+  }
+  REQUIRE_FALSE(victims.empty());
+  for (pid_t v : victims) kill(v, SIGKILL);
+  const int killed = wait_status(job);
+  INFO(read_text(d / "killed.log"));
+  CHECK(killed != 0);
+  CHECK_FALSE(fs::exists(d / "killed" / "calibration.json"));
+  const int rc = wait_status(start_program(mpirun("killed"), d, d / "rerun.log", d / "rerun.log"));
+  INFO(read_text(d / "rerun.log"));
+  REQUIRE(rc == 0);
+  CHECK(read_text(d / "killed" / "calibration.json") == local);
 }
 #endif
