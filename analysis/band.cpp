@@ -179,11 +179,15 @@ std::vector<Vec3> normals_around(const Vec3& n, double spread, double step) {
   return out;
 }
 
-double median_of(std::vector<double> v) {
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  if (v.size() % 2) return v[m];
-  return 0.5 * (v[m] + *std::max_element(v.begin(), v.begin() + m));
+// The interquartile mean (the mean of the middle half): robust to the few grains that
+// spin far more than the rest, and steadier than the median where the rotations are
+// split between grains that turn and grains that do not, as inside a band.
+double midmean(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t q = v.size() / 4;
+  double sum = 0;
+  for (size_t k = q; k < v.size() - q; ++k) sum += v[k];
+  return sum / static_cast<double>(v.size() - 2 * q);
 }
 
 // The full width at half maximum of the profile of w across band b (band.hpp, step 6),
@@ -202,50 +206,44 @@ double profile_width(const std::vector<Vec3>& x, const std::vector<double>& w, c
   std::vector<std::vector<double>> in_bin(nb);
   for (size_t i = 0; i < x.size(); ++i)
     if (use[i]) in_bin[std::min(nb - 1, static_cast<int>((b.normal.dot(x[i]) - b.offset - lo) / bin))].push_back(w[i]);
-  constexpr size_t kLeast = 5;  // a median of fewer particles is noise
-  std::vector<double> median(nb, NAN);
+  constexpr size_t kLeast = 5;  // a mean of fewer particles is noise
+  std::vector<double> s, y, weight;  // bin centres, midmeans, particles (their variance goes as 1/n)
   for (int k = 0; k < nb; ++k)
-    if (in_bin[k].size() >= kLeast) median[k] = median_of(in_bin[k]);
-  std::vector<double> smooth(nb, NAN), centre(nb);
-  for (int k = 0; k < nb; ++k) {
-    centre[k] = lo + (k + 0.5) * bin;
-    double sum = 0;
-    int count = 0;
-    for (int j = std::max(0, k - 1); j <= std::min(nb - 1, k + 1); ++j)
-      if (std::isfinite(median[j])) sum += median[j], ++count;
-    if (std::isfinite(median[k])) smooth[k] = sum / count;
-  }
-  int peak = -1;
-  std::vector<double> far, outside;
-  for (int k = 0; k < nb; ++k) {
-    if (!std::isfinite(smooth[k])) continue;
-    const double s = std::abs(centre[k]);
-    if (s < 0.5 * b.thickness && (peak < 0 || smooth[k] > smooth[peak])) peak = k;
-    if (s > b.thickness) far.push_back(smooth[k]);
-    if (s > 0.5 * b.thickness) outside.push_back(smooth[k]);
-  }
-  if (peak < 0 || outside.empty()) return 0;
-  const double background = median_of(far.size() >= 3 ? far : outside);
-  if (!(smooth[peak] > background)) return 0;
-  const double half = background + 0.5 * (smooth[peak] - background);
-  // the distance from the peak to where the profile first falls below half, one side
-  auto reach = [&](int step) -> double {
-    int last = peak;
-    for (int k = peak + step; k >= 0 && k < nb; k += step) {
-      if (!std::isfinite(smooth[k])) continue;
-      if (smooth[k] < half) {
-        const double t = (smooth[last] - half) / (smooth[last] - smooth[k]);
-        return std::abs(centre[last] + t * (centre[k] - centre[last]) - centre[peak]);
-      }
-      last = k;
+    if (in_bin[k].size() >= kLeast) {
+      s.push_back(lo + (k + 0.5) * bin);
+      y.push_back(midmean(in_bin[k]));
+      weight.push_back(static_cast<double>(in_bin[k].size()));
     }
-    return NAN;
-  };
-  const double left = reach(-1), right = reach(+1);
-  if (std::isfinite(left) && std::isfinite(right)) return left + right;
-  if (std::isfinite(left)) return 2 * left;
-  if (std::isfinite(right)) return 2 * right;
-  return 0;
+  if (s.size() < 6) return 0;
+  // the profile bg + A exp(-|(s - c) / a|^p), fitted by weighted least squares on a grid
+  // of shapes p (Gaussian to nearly sharp-edged), centres c in the slab and widths a,
+  // with bg and A in closed form for each
+  double best = INFINITY, width = 0;
+  std::vector<double> g(s.size());
+  const double half_slab = 0.5 * b.thickness;
+  for (double p : {2.0, 3.0, 4.0, 6.0, 10.0, 20.0}) {
+    const double to_fwhm = 2 * std::pow(std::numbers::ln2, 1 / p);
+    for (double c = -half_slab; c <= half_slab + 1e-12; c += 0.25 * d50)
+      for (double fwhm = 1.0 * d50; fwhm <= 2 * b.thickness + 1e-12; fwhm += 0.1 * d50) {
+        const double a = fwhm / to_fwhm;
+        double sw = 0, sg = 0, sy = 0, sgg = 0, sgy = 0, syy = 0;
+        for (size_t k = 0; k < s.size(); ++k) {
+          const double u = std::abs(s[k] - c) / a;
+          g[k] = u > 6 ? 0.0 : std::exp(-std::pow(u, p));
+          const double wk = weight[k];
+          sw += wk, sg += wk * g[k], sy += wk * y[k], sgg += wk * g[k] * g[k], sgy += wk * g[k] * y[k];
+          syy += wk * y[k] * y[k];
+        }
+        const double det = sw * sgg - sg * sg;
+        if (!(det > 0)) continue;
+        const double amp = (sw * sgy - sg * sy) / det, bg = (sy - amp * sg) / sw;
+        if (!(amp > 0)) continue;
+        // the weighted residual sum of squares of that fit
+        const double rss = syy - 2 * (bg * sy + amp * sgy) + bg * bg * sw + 2 * bg * amp * sg + amp * amp * sgg;
+        if (rss < best) best = rss, width = fwhm;
+      }
+  }
+  return width;
 }
 
 struct Detector {

@@ -57,22 +57,22 @@
 //     the range is a guide, not a confidence interval.)
 //  6. The band's width as a reader means it: the slab of step 2 is the one that splits
 //     the ranks best, which on a band whose rotation falls off smoothly across it (a
-//     Gaussian profile) is 1.4-1.8x the profile's full width at half maximum, while on a
+//     Gaussian profile) is 1.3-1.8x the profile's full width at half maximum, while on a
 //     sharp-edged band it is the band. So beside the slab the profile itself is read:
-//     the particles taking part are binned at 0.5 d50 along the band normal, and each
-//     bin's median rotation along the band's mean spin (in a view the rotation about
-//     the view's normal, signed with the band's sense; for the 3D plane the projection
-//     on the mean rotation vector of the slab's grains) is smoothed over three bins
-//     (1.5 d50). Signed, the spin-free grains' scatter averages out; a magnitude would
-//     add it to the profile's tails and read a Gaussian band 10-16 % narrow. The peak is the largest smoothed value inside the slab and the
-//     background the median of the bins farther than one slab thickness from its
-//     mid-plane (or, in a specimen too narrow for that, of all bins outside the slab).
-//     The width is the distance between the two half-level crossings, bg + (peak -
-//     bg) / 2, found walking out from the peak and interpolated linearly between bin
-//     centres; a side that never drops to the half level (the band at a face) counts as
-//     the other side's half-width. For a Gaussian this is its FWHM (2.355 sigma; the
-//     smoothing adds under 2 % at 5 d50), for a sharp-edged band its width (read 2-4 %
-//     narrow: the largest smoothed bin sits a little above the plateau's level).
+//     the particles taking part are binned at 0.5 d50 along the band normal; each bin
+//     gives the interquartile mean of the rotation along the band's mean spin (in a view
+//     the rotation about the view's normal, signed with the band's sense; for the 3D
+//     plane the projection on the mean rotation vector of the slab's grains). Signed,
+//     the spin-free grains' scatter averages out (a magnitude would add it to the
+//     profile's tails and read a Gaussian band 10-16 % narrow); the interquartile mean
+//     is steadier than a median where a bin's grains are split between those that turn
+//     and those that do not. The profile bg + A exp(-|(s - c) / a|^p) is fitted to the
+//     bins by least squares weighted by their particle counts, on a grid of shapes p = 2
+//     (Gaussian) to 20 (nearly sharp-edged), centres c inside the slab (0.25 d50 apart)
+//     and full widths 2 a (ln 2)^(1/p) from 1 d50 to twice the slab (0.1 d50 apart), bg
+//     and A in closed form; the width is the best fit's full width at half maximum.
+//     Planted Gaussian and sharp-edged bands of 5-9 d50 read within 2 %. Where two bands
+//     cross inside one slab the profile has two humps, and the fit takes the dominant.
 // Inclination: the acute angle between the band line and the view's horizontal axis
 // (X3 in X1-X3 and X2-X3, X2 in X1-X2), as in seed 004 (angle with sigma3).
 // Pattern (3D): "pyramid" when a band is found in X1-X3 and in X2-X3 or X1-X2 (the seed
@@ -118,7 +118,7 @@ struct Band {
   double offset = 0;           // m, rho: n . x of the slab's mid-plane
   double thickness = 0;        // m, h
   double thickness_d50 = 0;
-  double width = 0;            // m, full width at half maximum of the rotation profile across it (step 6); 0 when not read
+  double width = 0;            // m, full width at half maximum of the fitted rotation profile across it (step 6); 0 when not read
   double width_d50 = 0;
   double direction_deg = 0;    // views: the band line's angle from the horizontal axis, [0, 180)
   double inclination_deg = 0;  // views: acute angle to the horizontal axis; 3D: to the X2-X3 plane
