@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 
 namespace granlab {
@@ -57,8 +58,53 @@ double contact_elastic_energy(const ContactParams& p, double eff_radius, double 
 // (world frame); it is rotated into the current contact plane (projected and rescaled
 // to its old length), incremented by -Kt v_t dt, capped by mu Fn (Coulomb), and
 // rewritten from the capped force (cf. LAMMPS granular tangential history).
-ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, double dt,
-                            Vec3& spring);
+// Inline: it runs on every touching contact of every step, inside the force loops.
+inline ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, double dt,
+                            Vec3& spring) {
+  const Vec3& n = g.normal;
+  const double vn = g.rel_velocity.dot(n);  // < 0 while approaching
+  const double rate = -vn;                  // overlap rate, m/s
+  const Vec3 vt = g.rel_velocity - vn * n;
+
+  double fn_el, fn_damp, kt, ct;
+  if (p.model == ContactModel::linear) {
+    fn_el = p.kn * g.overlap;
+    fn_damp = 2 * p.damping_ratio * std::sqrt(g.eff_mass * p.kn) * rate;
+    kt = p.ks;
+    ct = 2 * p.tangential_damping_ratio * std::sqrt(g.eff_mass * p.ks);
+  } else {
+    const HertzStiffness h = hertz_stiffness(p, g.eff_radius, g.overlap);
+    fn_el = 4.0 / 3.0 * p.e_star * h.a * g.overlap;
+    fn_damp = p.beta_n * std::sqrt(g.eff_mass * h.sn) * rate;
+    kt = h.kt;
+    ct = p.hertz_tangential_damping ? p.beta_n * std::sqrt(g.eff_mass * kt) : 0.0;
+  }
+  double fn = fn_el + fn_damp;
+  if (p.tension_cutoff) fn = std::max(fn, 0.0);
+
+  ContactOutput out;
+  out.fn = fn;
+  out.damping_work = (fn - fn_el) * rate * dt;
+
+  rotate_into_plane(spring, n);
+
+  spring -= kt * dt * vt;
+  Vec3 ft = spring - ct * vt;
+  const double cap = p.friction * fn;
+  const double ft_len = ft.norm();
+  out.friction_work = 0;
+  if (ft_len > cap) {
+    const Vec3 capped = ft_len > 0 ? Vec3(ft * (cap / ft_len)) : Vec3::Zero();
+    // plastic slip this step = (|trial| - cap) / Kt, done against the capped force
+    if (kt > 0) out.friction_work = cap * (ft_len - cap) / kt;
+    ft = capped;
+    spring = ft + ct * vt;  // rewrite the spring from the capped force
+  } else {
+    out.damping_work += ct * vt.squaredNorm() * dt;
+  }
+  out.force = fn * n + ft;
+  return out;
+}
 
 // Rolling resistance (material.hpp): the rolling stiffness Kr (N m/rad) of a touching
 // contact; 0 when the pair has no rolling friction.

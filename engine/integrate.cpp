@@ -51,33 +51,73 @@ inline void small_sincos(double x, double& s, double& c) {
   }
 }
 
-// Rotation of a body-frame angular momentum and the orientation about principal axis K
-// by the angle the free rotor turns in time h (one factor of the symplectic splitting of
-// Dullweber, Leimkuhler & McLachlan 1997). The axis is a template argument, so the
-// factor's quaternion (cos, sin e_K) is multiplied in as the four two-term sums it
-// reduces to, with no stores and loads through a runtime index: the same roundings as
-// the full product q * (cos, sin e_K), whose other terms are exact zeros.
-template <int K>
-inline void rotate_about_axis(double h, const Vec3& inv_inertia, Vec3& l_body, Quat& q) {
-  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
-  const double half = 0.5 * h * l_body[K] * inv_inertia[K];
-  double sh, ch;
-  small_sincos(half, sh, ch);
-  const double c = 1 - 2 * sh * sh, s = 2 * sh * ch;  // the full angle
-  // the body turns by +theta about e_K, so its momentum seen from the body turns by -theta
-  const double li = l_body[I], lj = l_body[J];
-  l_body[I] = c * li + s * lj;
-  l_body[J] = -s * li + c * lj;
-  const double w = q.w(), a[3] = {q.x(), q.y(), q.z()};
-  double b[3];
-  b[K] = w * sh + a[K] * ch;
-  b[I] = a[I] * ch + a[J] * sh;
-  b[J] = a[J] * ch - a[I] * sh;
-  q = Quat(w * ch - a[K] * sh, b[0], b[1], b[2]);
-}
-
 // The sign of x as -1, 0 or +1.
 inline double sign_of(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
+
+// The free rotation of L clumps side by side: rotate_about_axis<K> lane by lane, with the
+// same operations in each lane, so that the chains of two bodies' sub-rotations (each
+// waiting on the one before) overlap instead of running one after the other.
+template <int L>
+struct RotorLanes {
+  double lb[3][L];   // body-frame angular momentum
+  double inv[3][L];  // 1 / principal moments
+  double qw[L], qa[3][L];  // orientation (w, x, y, z)
+};
+
+template <int L>
+inline void sincos_lanes(const double (&x)[L], double (&s)[L], double (&c)[L]) {
+  bool small = true;
+  for (int l = 0; l < L; ++l) small = small && std::abs(x[l]) < 1e-2;
+  if (!small) {
+    for (int l = 0; l < L; ++l) small_sincos(x[l], s[l], c[l]);
+    return;
+  }
+  for (int l = 0; l < L; ++l) {  // small_sincos's series, lane by lane
+    const double x2 = x[l] * x[l];
+    s[l] = x[l] * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040))));
+    c[l] = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
+  }
+}
+
+template <int K, int L>
+inline void rotate_lanes(double h, RotorLanes<L>& r) {
+  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
+  double half[L], sh[L], ch[L];
+  for (int l = 0; l < L; ++l) half[l] = 0.5 * h * r.lb[K][l] * r.inv[K][l];
+  sincos_lanes<L>(half, sh, ch);
+  for (int l = 0; l < L; ++l) {
+    const double c = 1 - 2 * sh[l] * sh[l], s = 2 * sh[l] * ch[l];
+    const double li = r.lb[I][l], lj = r.lb[J][l];
+    r.lb[I][l] = c * li + s * lj;
+    r.lb[J][l] = -s * li + c * lj;
+    const double w = r.qw[l], ak = r.qa[K][l], ai = r.qa[I][l], aj = r.qa[J][l];
+    r.qw[l] = w * ch[l] - ak * sh[l];
+    r.qa[K][l] = w * sh[l] + ak * ch[l];
+    r.qa[I][l] = ai * ch[l] + aj * sh[l];
+    r.qa[J][l] = aj * ch[l] - ai * sh[l];
+  }
+}
+
+// The splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2) for L clumps: q[l] and l_new[l] in, the
+// new orientation in q[l] and angular velocity in w_new[l] out.
+template <int L>
+inline void free_rotation(double dt, const Vec3* const (&inv_i)[L], const Vec3 (&l_new)[L], Quat (&q)[L], Vec3 (&w_new)[L]) {
+  RotorLanes<L> r;
+  for (int l = 0; l < L; ++l) {
+    const Vec3 lb = q[l].conjugate() * l_new[l];
+    for (int k = 0; k < 3; ++k) r.lb[k][l] = lb[k], r.inv[k][l] = (*inv_i[l])[k], r.qa[k][l] = q[l].vec()[k];
+    r.qw[l] = q[l].w();
+  }
+  rotate_lanes<0>(0.5 * dt, r);
+  rotate_lanes<1>(0.5 * dt, r);
+  rotate_lanes<2>(dt, r);
+  rotate_lanes<1>(0.5 * dt, r);
+  rotate_lanes<0>(0.5 * dt, r);
+  for (int l = 0; l < L; ++l) {
+    q[l] = Quat(r.qw[l], r.qa[0][l], r.qa[1][l], r.qa[2][l]);
+    w_new[l] = q[l] * Vec3(r.lb[0][l], r.lb[1][l], r.lb[2][l]).cwiseProduct(*inv_i[l]);
+  }
+}
 
 }  // namespace
 
@@ -178,74 +218,83 @@ void World::move_bodies() {
   part.assign((n + kReductionBlock - 1) / kReductionBlock, IntegrationWork{});
   for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
     IntegrationWork work;
-    for (size_t i = begin; i < end; ++i) {
-      gather_body(i, work.friction, work.contact_damping);
-      const double m = mass[i];
-      const Vec3 v_old = velocity[i];
-      const Vec3 w_old = ang_velocity[i];
-      Vec3 f = force[i] + m * g;
-      Vec3 t = torque[i];
-      if (external) f += load_force_[i], t += load_torque_[i];
-      Vec3 f_damp = Vec3::Zero(), t_damp = Vec3::Zero();
-      if (model == GlobalDamping::local) {
-        for (int k = 0; k < 3; ++k) {
-          f_damp[k] = -alpha * std::abs(f[k]) * sign_of(v_old[k]);
-          t_damp[k] = -alpha * std::abs(t[k]) * sign_of(w_old[k]);
+    for (size_t i = begin; i < end;) {
+      // two clumps side by side where they come in pairs, so that their rotations overlap
+      const int lanes = i + 1 < end && !motion_.isotropic[i] && !motion_.isotropic[i + 1] ? 2 : 1;
+      Vec3 v_old[2], w_old[2], v_new[2], f_damp[2], t_damp[2], l_new[2], w_new[2];
+      Quat q[2];
+      for (int l = 0; l < lanes; ++l) {
+        const size_t b = i + l;
+        gather_body(b, work.friction, work.contact_damping);
+        const double m = mass[b];
+        v_old[l] = velocity[b];
+        w_old[l] = ang_velocity[b];
+        Vec3 f = force[b] + m * g;
+        Vec3 t = torque[b];
+        if (external) f += load_force_[b], t += load_torque_[b];
+        f_damp[l] = Vec3::Zero(), t_damp[l] = Vec3::Zero();
+        if (model == GlobalDamping::local) {
+          for (int k = 0; k < 3; ++k) {
+            f_damp[l][k] = -alpha * std::abs(f[k]) * sign_of(v_old[l][k]);
+            t_damp[l][k] = -alpha * std::abs(t[k]) * sign_of(w_old[l][k]);
+          }
+        } else if (model == GlobalDamping::viscous) {
+          f_damp[l] = -alpha * m * v_old[l];
+          t_damp[l] = -alpha * ang_momentum[b];
         }
-      } else if (model == GlobalDamping::viscous) {
-        f_damp = -alpha * m * v_old;
-        t_damp = -alpha * ang_momentum[i];
+        v_new[l] = v_old[l] + motion_.dt_over_mass[b] * (f + f_damp[l]);
+        velocity[b] = v_new[l];
+        position[b] += dt * v_new[l];
+        if (gravity) work.gravity += m * g.dot(0.5 * (v_old[l] + v_new[l])) * dt;
+        l_new[l] = ang_momentum[b] + dt * (t + t_damp[l]);
+        ang_momentum[b] = l_new[l];
+        q[l] = orientation[b];
       }
-      const Vec3 v_new = v_old + motion_.dt_over_mass[i] * (f + f_damp);
-      velocity[i] = v_new;
-      position[i] += dt * v_new;
-      if (gravity) work.gravity += m * g.dot(0.5 * (v_old + v_new)) * dt;
-
-      const Vec3 l_new = ang_momentum[i] + dt * (t + t_damp);
-      ang_momentum[i] = l_new;
-      const Vec3& inv_i = motion_.inv_inertia[i];
-      Quat q = orientation[i];
-      Vec3 w_new;
-      if (motion_.isotropic[i]) {
+      if (lanes == 2) {
+        const Vec3* const inv2[2] = {&motion_.inv_inertia[i], &motion_.inv_inertia[i + 1]};
+        free_rotation<2>(dt, inv2, l_new, q, w_new);
+      } else if (motion_.isotropic[i]) {
         // sphere (isotropic inertia): omega is parallel to L, one exact rotation
-        w_new = l_new * inv_i[0];
-        const double rate = w_new.norm();
+        w_new[0] = l_new[0] * motion_.inv_inertia[i][0];
+        const double rate = w_new[0].norm();
         if (rate > 0) {
           double sh, ch;
           small_sincos(0.5 * rate * dt, sh, ch);
-          const Vec3 v = w_new * (sh / rate);
-          q = Quat(ch, v.x(), v.y(), v.z()) * q;
+          const Vec3 v = w_new[0] * (sh / rate);
+          q[0] = Quat(ch, v.x(), v.y(), v.z()) * q[0];
         }
       } else {
-        // free rigid-body rotation by the symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2)
-        Vec3 lb = q.conjugate() * l_new;
-        rotate_about_axis<0>(0.5 * dt, inv_i, lb, q);
-        rotate_about_axis<1>(0.5 * dt, inv_i, lb, q);
-        rotate_about_axis<2>(dt, inv_i, lb, q);
-        rotate_about_axis<1>(0.5 * dt, inv_i, lb, q);
-        rotate_about_axis<0>(0.5 * dt, inv_i, lb, q);
-        w_new = q * lb.cwiseProduct(inv_i);
+        const Vec3* const inv1[1] = {&motion_.inv_inertia[i]};
+        Quat q1[1] = {q[0]};
+        Vec3 w1[1];
+        const Vec3 l1[1] = {l_new[0]};
+        free_rotation<1>(dt, inv1, l1, q1, w1);
+        q[0] = q1[0], w_new[0] = w1[0];
       }
-      q.normalize();
-      orientation[i] = q;
-      ang_velocity[i] = w_new;
-      work.damping -= (f_damp.dot(0.5 * (v_old + v_new)) + t_damp.dot(0.5 * (w_old + w_new))) * dt;
-      if (external)
-        work.external += (load_force_[i].dot(0.5 * (v_old + v_new)) + load_torque_[i].dot(0.5 * (w_old + w_new))) * dt;
-      rotation_accum[i] += w_new * dt;
-      turn_since_rebuild_[i] += w_new.norm() * dt;
-      work.max_displacement = std::max(work.max_displacement, (position[i] - ref_position_[i]).norm() +
-                                                                  body_reach_[i] * turn_since_rebuild_[i]);
-      work.finite = work.finite && position[i].allFinite() && v_new.allFinite() && w_new.allFinite();
+      for (int l = 0; l < lanes; ++l) {
+        const size_t b = i + l;
+        q[l].normalize();
+        orientation[b] = q[l];
+        ang_velocity[b] = w_new[l];
+        work.damping -= (f_damp[l].dot(0.5 * (v_old[l] + v_new[l])) + t_damp[l].dot(0.5 * (w_old[l] + w_new[l]))) * dt;
+        if (external)
+          work.external += (load_force_[b].dot(0.5 * (v_old[l] + v_new[l])) + load_torque_[b].dot(0.5 * (w_old[l] + w_new[l]))) * dt;
+        rotation_accum[b] += w_new[l] * dt;
+        turn_since_rebuild_[b] += w_new[l].norm() * dt;
+        work.max_displacement = std::max(work.max_displacement, (position[b] - ref_position_[b]).norm() +
+                                                                    body_reach_[b] * turn_since_rebuild_[b]);
+        work.finite = work.finite && position[b].allFinite() && v_new[l].allFinite() && w_new[l].allFinite();
 
-      const uint32_t s0 = first_sub[i];
-      const uint32_t s1 = static_cast<int>(i) + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
-      if (s1 == s0 + 1 && body_reach_[i] == 0) {
-        sub_position[s0] = position[i];  // a sphere: its one sub-sphere sits at the centroid
-      } else {
-        const Eigen::Matrix3d r = q.toRotationMatrix();
-        for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + r * sub_offset[s];
+        const uint32_t s0 = first_sub[b];
+        const uint32_t s1 = static_cast<int>(b) + 1 < n ? first_sub[b + 1] : static_cast<uint32_t>(sub_position.size());
+        if (s1 == s0 + 1 && body_reach_[b] == 0) {
+          sub_position[s0] = position[b];  // a sphere: its one sub-sphere sits at the centroid
+        } else {
+          const Eigen::Matrix3d r = q[l].toRotationMatrix();
+          for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[b] + r * sub_offset[s];
+        }
       }
+      i += lanes;
     }
     part[block] = work;
   });
