@@ -52,6 +52,8 @@ struct WallSum {
 void World::compute_contact_forces() {
   const double dt = settings.dt;
   const size_t np = pairs.size();
+  pair_touching_.resize(np);
+  uint8_t* const touched = pair_touching_.data();
   double worst = 0;
 #pragma omp parallel for schedule(static) reduction(max : worst)
   for (size_t k = 0; k < np; ++k) {
@@ -64,8 +66,10 @@ void World::compute_contact_forces() {
     const double sum = ra + rb;
     if (dist2 >= sum * sum) {
       separate(c, load, couple, sum - std::sqrt(dist2));
+      touched[k] = 0;
       continue;
     }
+    touched[k] = 1;
     const double dist = std::sqrt(dist2);
     ContactGeometry g;
     g.normal = d / dist;

@@ -141,24 +141,26 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
   const Vec3 p = position[i];
   const uint32_t e_end = body_contact_start_[i + 1];
   const uint32_t n_entries = static_cast<uint32_t>(body_contact_entry_.size());
+  const uint8_t* const touched = pair_touching_.data();
   for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
     // the loads of a body's side-B contacts lie far apart: ask for them ahead
     if (e + kGatherPrefetch < n_entries) __builtin_prefetch(&pairs.loads[body_contact_entry_[e + kGatherPrefetch] >> 1]);
-    // without a branch: a pair apart has zero force and work (and a finite point), so
-    // it adds exact zeros; about half the candidates are apart, which a branch mispredicts
+    // a pair apart has zero force, couple and work: skipped, it would add exact zeros to
+    // sums that start at +0 (so the same bits)
     const uint32_t entry = body_contact_entry_[e];
+    if (!touched[entry >> 1]) continue;
     const ContactLoad& c = pairs.loads[entry >> 1];
     const Vec3 fc = ((entry & 1u) ? 1.0 : -1.0) * c.force;
     f += fc;
     t += (c.point - p).cross(fc);
     fric += 0.5 * c.friction_work;
     damp += 0.5 * c.damping_work;
-    touching += c.force.squaredNorm() > 0;
+    touching += c.force.squaredNorm() > 0;  // a touching pair may carry no force (tension cut-off)
   }
   if (rolling_)
     for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
       const uint32_t entry = body_contact_entry_[e];
-      t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
+      if (touched[entry >> 1]) t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
     }
   for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
     const ContactLoad& c = wall_contacts.loads[k];
@@ -202,6 +204,10 @@ void World::move_bodies() {
   const double alpha = settings.damping_coefficient;
   const bool gravity = !g.isZero(0.0);  // without it the gravity work adds exact zeros
   prepare_motion_constants();
+  if (pair_touching_.size() != pairs.size()) {  // a loaded state, before its first force phase
+    pair_touching_.resize(pairs.size());
+    for (size_t k = 0; k < pairs.size(); ++k) pair_touching_[k] = pairs[k].touching != 0;
+  }
   // the point loads, summed per body in their order (deterministic)
   const bool external = !point_loads.empty();
   if (external) {

@@ -214,7 +214,7 @@ size_t World::memory_bytes() const {
   for (const ContactList* list : {&pairs, &wall_contacts}) add(list->records), add(list->loads), add(list->couples);
   add(ref_position_), add(turn_since_rebuild_);
   add(body_reach_), add(body_contact_start_), add(body_contact_entry_), add(body_wall_start_);
-  add(motion_.dt_over_mass), add(motion_.inv_inertia), add(motion_.isotropic);
+  add(motion_.dt_over_mass), add(motion_.inv_inertia), add(motion_.isotropic), add(pair_touching_);
   return bytes;
 }
 

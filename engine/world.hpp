@@ -283,6 +283,10 @@ class World {
   std::vector<uint32_t> body_contact_start_;
   std::vector<uint32_t> body_contact_entry_;  // (contact index << 1) | (is_b ? 1 : 0)
   std::vector<uint32_t> body_wall_start_;
+  // 1 where the pair touched at the last force evaluation, 0 where it is apart (a dense
+  // copy of Contact::touching, so that the gather skips the apart ones, about 70 % of
+  // the candidates, without reading their loads)
+  std::vector<uint8_t> pair_touching_;
   double max_overlap_ratio_seen_ = 0;
   double max_displacement_ = 0;        // m, bound on sub-sphere travel since the rebuild
   double max_stiffness_ = 0;           // N/m, max_contact_stiffness() frozen at finalize
