@@ -12,8 +12,15 @@ namespace granlab {
 
 namespace {
 
-// A candidate apart: no force, no history (its spring and couple are dropped), its gap kept.
+// A candidate apart: no force, no history (its spring and couple are dropped), its gap
+// kept. One apart already has them zero (a rebuild zeroes every load), so only its gap
+// is written: most candidates are apart, and rewriting their zeros cost a store of two
+// records each per step.
 inline void separate(Contact& c, ContactLoad& load, Vec3* couple, double overlap) {
+  if (!c.touching) {
+    c.overlap = overlap;
+    return;
+  }
   c.touching = 0;
   c.spring = Vec3::Zero();
   c.overlap = overlap;
