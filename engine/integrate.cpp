@@ -224,12 +224,12 @@ void World::move_bodies() {
   part.assign((n + kReductionBlock - 1) / kReductionBlock, IntegrationWork{});
   for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
     IntegrationWork work;
-    for (size_t i = begin; i < end;) {
-      // two clumps side by side where they come in pairs, so that their rotations overlap
-      const int lanes = i + 1 < end && !motion_.isotropic[i] && !motion_.isotropic[i + 1] ? 2 : 1;
-      Vec3 v_old[2], w_old[2], v_new[2], f_damp[2], t_damp[2], l_new[2], w_new[2];
-      Quat q[2];
-      for (int l = 0; l < lanes; ++l) {
+    // L bodies from i: spheres one at a time, clumps in pairs where they come so, so that
+    // the two rotations overlap (the lane count a template argument: the loops unroll)
+    auto advance = [&]<int L, bool Sphere>(size_t i) {
+      Vec3 v_old[L], w_old[L], v_new[L], f_damp[L], t_damp[L], l_new[L], w_new[L];
+      Quat q[L];
+      for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
         gather_body(b, work.friction, work.contact_damping);
         const double m = mass[b];
@@ -256,11 +256,8 @@ void World::move_bodies() {
         ang_momentum[b] = l_new[l];
         q[l] = orientation[b];
       }
-      if (lanes == 2) {
-        const Vec3* const inv2[2] = {&motion_.inv_inertia[i], &motion_.inv_inertia[i + 1]};
-        free_rotation<2>(dt, inv2, l_new, q, w_new);
-      } else if (motion_.isotropic[i]) {
-        // sphere (isotropic inertia): omega is parallel to L, one exact rotation
+      if constexpr (Sphere) {
+        // isotropic inertia: omega is parallel to L, one exact rotation
         w_new[0] = l_new[0] * motion_.inv_inertia[i][0];
         const double rate = w_new[0].norm();
         if (rate > 0) {
@@ -270,14 +267,11 @@ void World::move_bodies() {
           q[0] = Quat(ch, v.x(), v.y(), v.z()) * q[0];
         }
       } else {
-        const Vec3* const inv1[1] = {&motion_.inv_inertia[i]};
-        Quat q1[1] = {q[0]};
-        Vec3 w1[1];
-        const Vec3 l1[1] = {l_new[0]};
-        free_rotation<1>(dt, inv1, l1, q1, w1);
-        q[0] = q1[0], w_new[0] = w1[0];
+        const Vec3* inv[L];
+        for (int l = 0; l < L; ++l) inv[l] = &motion_.inv_inertia[i + l];
+        free_rotation<L>(dt, inv, l_new, q, w_new);
       }
-      for (int l = 0; l < lanes; ++l) {
+      for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
         q[l].normalize();
         orientation[b] = q[l];
@@ -300,7 +294,18 @@ void World::move_bodies() {
           for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[b] + r * sub_offset[s];
         }
       }
-      i += lanes;
+    };
+    for (size_t i = begin; i < end;) {
+      if (motion_.isotropic[i]) {
+        advance.template operator()<1, true>(i);
+        i += 1;
+      } else if (i + 1 < end && !motion_.isotropic[i + 1]) {
+        advance.template operator()<2, false>(i);
+        i += 2;
+      } else {
+        advance.template operator()<1, false>(i);
+        i += 1;
+      }
     }
     part[block] = work;
   });
