@@ -13,7 +13,6 @@ namespace granlab {
 
 namespace {
 
-
 // Per-block energy increments of the integration pass.
 struct IntegrationWork {
   double damping = 0, gravity = 0;      // global damping dissipation, gravity work
@@ -54,9 +53,9 @@ inline void small_sincos(double x, double& s, double& c) {
 // The sign of x as -1, 0 or +1.
 inline double sign_of(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
 
-// The free rotation of L clumps side by side: rotate_about_axis<K> lane by lane, with the
-// same operations in each lane, so that the chains of two bodies' sub-rotations (each
-// waiting on the one before) overlap instead of running one after the other.
+// The free rotation of L clumps side by side, lane by lane, with the same operations in
+// each lane, so that the chains of two bodies' sub-rotations (each waiting on the one
+// before) overlap instead of running one after the other.
 template <int L>
 struct RotorLanes {
   double lb[3][L];   // body-frame angular momentum
@@ -79,6 +78,12 @@ inline void sincos_lanes(const double (&x)[L], double (&s)[L], double (&c)[L]) {
   }
 }
 
+// One factor of the symplectic splitting (Dullweber, Leimkuhler & McLachlan 1997): the
+// body-frame angular momentum and the orientation turned about principal axis K by the
+// angle the free rotor turns in time h. The axis is a template argument, and the
+// factor's quaternion (cos, sin e_K) is multiplied in as the four two-term sums it
+// reduces to: the same roundings as the full product q * (cos, sin e_K), whose other
+// terms are exact zeros, without stores and loads through a runtime index.
 template <int K, int L>
 inline void rotate_lanes(double h, RotorLanes<L>& r) {
   constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
@@ -86,7 +91,8 @@ inline void rotate_lanes(double h, RotorLanes<L>& r) {
   for (int l = 0; l < L; ++l) half[l] = 0.5 * h * r.lb[K][l] * r.inv[K][l];
   sincos_lanes<L>(half, sh, ch);
   for (int l = 0; l < L; ++l) {
-    const double c = 1 - 2 * sh[l] * sh[l], s = 2 * sh[l] * ch[l];
+    const double c = 1 - 2 * sh[l] * sh[l], s = 2 * sh[l] * ch[l];  // the full angle
+    // the body turns by +theta about e_K, so its momentum seen from the body turns by -theta
     const double li = r.lb[I][l], lj = r.lb[J][l];
     r.lb[I][l] = c * li + s * lj;
     r.lb[J][l] = -s * li + c * lj;
