@@ -255,6 +255,14 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
       for (double& x : v) x /= rep.d50 * rep.d50;
       return v;
     }(), inside);
+    // what the seeds measured, beside granlab's ratios: seed 000 (2D DEM direct shear,
+    // nine tests, at the end of shearing: rotation 5-17x, dissipation 12-96x, coordination
+    // 3-19 % lower inside), seed 002 (2D DEM biaxial: void ratio higher and coordination
+    // lower inside, in words only)
+    io["published"] = {{"rotation_ratio", {{"seed_000", {5, 17}}}},
+                       {"friction_dissipation_ratio", {{"seed_000", {12, 96}}}},
+                       {"contacts_ratio", {{"seed_000", {0.81, 0.97}}, {"seed_002", "lower inside"}}},
+                       {"local_void_ratio", {{"seed_002", "higher inside"}}}};
     j["inside_outside"] = io;
   } else {
     j["inside_outside"] = nullptr;

@@ -165,6 +165,8 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
   CHECK(j["pattern"] == "prism");
   // inside |r| is about 0.2, outside about 0.08 (three components of noise 0.05)
   CHECK(j["inside_outside"]["rotation_rad"]["ratio"].get<double>() > 2);
+  // seed 000's ranges beside the ratios
+  CHECK(j["inside_outside"]["published"]["rotation_ratio"]["seed_000"] == Json({5, 17}));
   CHECK(j["height_profile_removed"].get<bool>());
   // the plain search on request, said in band.json; this band crosses the field, so the
   // two agree
