@@ -272,3 +272,28 @@ TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the
   std::ofstream(d / "c.json") << cfg.dump(1);
   CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("/fit/max_evaluation: unknown key"));
 }
+
+TEST_CASE("a data set converted by a user, Toyoura sand, reads unchanged: stresses from R, sign and units as declared", "[calibrate][example]") {
+  // examples/calibration/toyoura/: the three digitised Toyoura tests of ../shared/data,
+  // converted by its convert.py into the documented format (sigma_v = R sigma_r), with a
+  // calibration file that changes nothing but the files, the tags and the e range.
+  const fs::path dir = fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration" / "toyoura";
+  const CalibrationDef def = read_calibration((dir / "toyoura.json").string());
+  CHECK(def.train == std::vector<std::string>{"TOY1000", "TOY200"});
+  CHECK(def.validate == std::vector<std::string>{"TOY500"});
+  CHECK(def.effects.size() == 4);
+  const auto tests = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
+  REQUIRE(tests.size() == 3);
+  // TOY500 opens at eps_z 0.2752 %, eps_v 0.08 % contraction, R 1.68 (source row 1 of 0.5 MPa)
+  const MeasuredTest& t = tests.at("TOY500");
+  CHECK(t.sigma3_0 == 5e5);
+  CHECK(t.e0 == 0.68);
+  CHECK(t.curve.eps_a.front() == Approx(0.00275229358));
+  CHECK(t.curve.eps_v.front() == Approx(-0.0008));  // contraction, stored dilation positive
+  CHECK(t.curve.sigma1.front() / t.curve.sigma3.front() == Approx(1.68));
+  // TOY200 ends at eps_z 8.4404 %, eps_v -3.76 % (dilated), R 4.32
+  const MeasuredTest& u = tests.at("TOY200");
+  CHECK(u.curve.eps_a.back() == Approx(0.08440366972));
+  CHECK(u.curve.eps_v.back() == Approx(0.0376));
+  CHECK(u.curve.sigma1.back() / u.curve.sigma3.back() == Approx(4.32));
+}
