@@ -19,6 +19,7 @@ struct IntegrationWork {
   double external = 0;                  // work of the external loads
   double friction = 0, contact_damping = 0;  // contact dissipation gathered this step
   double max_displacement = 0;          // largest sub-sphere displacement since the rebuild
+  double max_centroid_sq = 0;           // of the bodies of reach 0: the largest squared one
   bool finite = true;
   IntegrationWork& operator+=(const IntegrationWork& o) {
     damping += o.damping;
@@ -27,6 +28,7 @@ struct IntegrationWork {
     friction += o.friction;
     contact_damping += o.contact_damping;
     max_displacement = std::max(max_displacement, o.max_displacement);
+    max_centroid_sq = std::max(max_centroid_sq, o.max_centroid_sq);
     finite = finite && o.finite;
     return *this;
   }
@@ -50,8 +52,9 @@ inline void small_sincos(double x, double& s, double& c) {
   }
 }
 
-// The sign of x as -1, 0 or +1.
-inline double sign_of(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
+// The sign of x as -1, 0 or +1 (0 for NaN), without a branch: the signs of velocities
+// are a coin toss, and a mispredicted branch per component cost more than the damping.
+inline double sign_of(double x) { return static_cast<double>(static_cast<int>(x > 0) - static_cast<int>(x < 0)); }
 
 // The free rotation of L clumps side by side, lane by lane, with the same operations in
 // each lane, so that the chains of two bodies' sub-rotations (each waiting on the one
@@ -263,32 +266,44 @@ void World::move_bodies() {
         q[l] = orientation[b];
       }
       if constexpr (Sphere) {
-        // isotropic inertia: omega is parallel to L, one exact rotation
-        w_new[0] = l_new[0] * motion_.inv_inertia[i][0];
-        const double rate = w_new[0].norm();
-        if (rate > 0) {
-          double sh, ch;
-          small_sincos(0.5 * rate * dt, sh, ch);
-          const Vec3 v = w_new[0] * (sh / rate);
-          q[0] = Quat(ch, v.x(), v.y(), v.z()) * q[0];
+        // isotropic inertia: omega is parallel to L, one exact rotation (lane by lane, so
+        // that two spheres' chains of square root, series and division overlap)
+        double rate[L];
+        for (int l = 0; l < L; ++l) {
+          w_new[l] = l_new[l] * motion_.inv_inertia[i + l][0];
+          rate[l] = w_new[l].norm();
         }
+        for (int l = 0; l < L; ++l)
+          if (rate[l] > 0) {
+            double sh, ch;
+            small_sincos(0.5 * rate[l] * dt, sh, ch);
+            const Vec3 v = w_new[l] * (sh / rate[l]);
+            q[l] = Quat(ch, v.x(), v.y(), v.z()) * q[l];
+          }
       } else {
         const Vec3* inv[L];
         for (int l = 0; l < L; ++l) inv[l] = &motion_.inv_inertia[i + l];
         free_rotation<L>(dt, inv, l_new, q, w_new);
       }
+      for (int l = 0; l < L; ++l) q[l].normalize();
       for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
-        q[l].normalize();
         orientation[b] = q[l];
         ang_velocity[b] = w_new[l];
         work.damping -= (f_damp[l].dot(0.5 * (v_old[l] + v_new[l])) + t_damp[l].dot(0.5 * (w_old[l] + w_new[l]))) * dt;
         if (external)
           work.external += (load_force_[b].dot(0.5 * (v_old[l] + v_new[l])) + load_torque_[b].dot(0.5 * (w_old[l] + w_new[l]))) * dt;
         rotation_accum[b] += w_new[l] * dt;
-        turn_since_rebuild_[b] += w_new[l].norm() * dt;
-        work.max_displacement = std::max(work.max_displacement, (position[b] - ref_position_[b]).norm() +
-                                                                    body_reach_[b] * turn_since_rebuild_[b]);
+        if (body_reach_[b] == 0) {
+          // every sub-sphere at the centroid: its travel is the centroid's, and the largest
+          // travel the square root of the largest square (the root is monotone and
+          // correctly rounded: the same bits as the largest root); turning moves nothing
+          work.max_centroid_sq = std::max(work.max_centroid_sq, (position[b] - ref_position_[b]).squaredNorm());
+        } else {
+          turn_since_rebuild_[b] += w_new[l].norm() * dt;
+          work.max_displacement = std::max(work.max_displacement, (position[b] - ref_position_[b]).norm() +
+                                                                      body_reach_[b] * turn_since_rebuild_[b]);
+        }
         work.finite = work.finite && position[b].allFinite() && v_new[l].allFinite() && w_new[l].allFinite();
 
         const uint32_t s0 = first_sub[b];
@@ -303,8 +318,13 @@ void World::move_bodies() {
     };
     for (size_t i = begin; i < end;) {
       if (motion_.isotropic[i]) {
-        advance.template operator()<1, true>(i);
-        i += 1;
+        if (i + 1 < end && motion_.isotropic[i + 1]) {
+          advance.template operator()<2, true>(i);
+          i += 2;
+        } else {
+          advance.template operator()<1, true>(i);
+          i += 1;
+        }
       } else if (i + 1 < end && !motion_.isotropic[i + 1]) {
         advance.template operator()<2, false>(i);
         i += 2;
@@ -321,7 +341,7 @@ void World::move_bodies() {
   energy.external_work += total.external;
   energy.friction += total.friction;
   energy.contact_damping += total.contact_damping;
-  max_displacement_ = total.max_displacement;
+  max_displacement_ = std::max(total.max_displacement, std::sqrt(total.max_centroid_sq));
   for (Wall& w : walls) w.position += w.velocity * dt;
   if (!total.finite) {
     for (int i = 0; i < n; ++i)
