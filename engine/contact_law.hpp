@@ -54,56 +54,80 @@ inline void rotate_into_plane(Vec3& v, const Vec3& n) {
 // `overlap` with tangential spring force `spring`.
 double contact_elastic_energy(const ContactParams& p, double eff_radius, double overlap, const Vec3& spring);
 
-// One step of the contact law. `spring` is the stored tangential spring force on B
-// (world frame); it is rotated into the current contact plane (projected and rescaled
-// to its old length), incremented by -Kt v_t dt, capped by mu Fn (Coulomb), and
-// rewritten from the capped force (cf. LAMMPS granular tangential history).
+// One step of the contact law for L contacts side by side (lanes), each lane with the
+// same operations in the same order as every other, so that a lane's result does not
+// depend on L: the lanes exist so that the chains of square roots and divisions of
+// independent contacts overlap in the processor instead of running one after the other.
+// `spring[l]` is the stored tangential spring force on B (world frame); it is rotated
+// into the current contact plane (projected and rescaled to its old length),
+// incremented by -Kt v_t dt, capped by mu Fn (Coulomb), and rewritten from the capped
+// force (cf. LAMMPS granular tangential history).
 // Inline: it runs on every touching contact of every step, inside the force loops.
-inline ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, double dt,
-                            Vec3& spring) {
-  const Vec3& n = g.normal;
-  const double vn = g.rel_velocity.dot(n);  // < 0 while approaching
-  const double rate = -vn;                  // overlap rate, m/s
-  const Vec3 vt = g.rel_velocity - vn * n;
-
-  double fn_el, fn_damp, kt, ct;
-  if (p.model == ContactModel::linear) {
-    fn_el = p.kn * g.overlap;
-    fn_damp = 2 * p.damping_ratio * std::sqrt(g.eff_mass * p.kn) * rate;
-    kt = p.ks;
-    ct = 2 * p.tangential_damping_ratio * std::sqrt(g.eff_mass * p.ks);
-  } else {
-    const HertzStiffness h = hertz_stiffness(p, g.eff_radius, g.overlap);
-    fn_el = 4.0 / 3.0 * p.e_star * h.a * g.overlap;
-    fn_damp = p.beta_n * std::sqrt(g.eff_mass * h.sn) * rate;
-    kt = h.kt;
-    ct = p.hertz_tangential_damping ? p.beta_n * std::sqrt(g.eff_mass * kt) : 0.0;
+template <int L>
+[[gnu::always_inline]] inline void contact_force_lanes(const ContactParams* const (&params)[L], const ContactGeometry* const (&geom)[L],
+                                                       double dt, Vec3* const (&springs)[L], ContactOutput (&out)[L]) {
+  double rate[L], fn_el[L], kt[L], ct[L], old_len[L];
+  Vec3 vt[L];
+  for (int l = 0; l < L; ++l) {
+    const ContactParams& p = *params[l];
+    const ContactGeometry& g = *geom[l];
+    const Vec3& n = g.normal;
+    const double vn = g.rel_velocity.dot(n);  // < 0 while approaching
+    rate[l] = -vn;                            // overlap rate, m/s
+    vt[l] = g.rel_velocity - vn * n;
+    double fn_damp;
+    if (p.model == ContactModel::linear) {
+      fn_el[l] = p.kn * g.overlap;
+      fn_damp = 2 * p.damping_ratio * std::sqrt(g.eff_mass * p.kn) * rate[l];
+      kt[l] = p.ks;
+      ct[l] = 2 * p.tangential_damping_ratio * std::sqrt(g.eff_mass * p.ks);
+    } else {
+      const HertzStiffness h = hertz_stiffness(p, g.eff_radius, g.overlap);
+      fn_el[l] = 4.0 / 3.0 * p.e_star * h.a * g.overlap;
+      fn_damp = p.beta_n * std::sqrt(g.eff_mass * h.sn) * rate[l];
+      kt[l] = h.kt;
+      ct[l] = p.hertz_tangential_damping ? p.beta_n * std::sqrt(g.eff_mass * kt[l]) : 0.0;
+    }
+    double fn = fn_el[l] + fn_damp;
+    if (p.tension_cutoff) fn = std::max(fn, 0.0);
+    out[l].fn = fn;
+    out[l].damping_work = (fn - fn_el[l]) * rate[l] * dt;
   }
-  double fn = fn_el + fn_damp;
-  if (p.tension_cutoff) fn = std::max(fn, 0.0);
-
-  ContactOutput out;
-  out.fn = fn;
-  out.damping_work = (fn - fn_el) * rate * dt;
-
-  rotate_into_plane(spring, n);
-
-  spring -= kt * dt * vt;
-  Vec3 ft = spring - ct * vt;
-  const double cap = p.friction * fn;
-  const double ft_len = ft.norm();
-  out.friction_work = 0;
-  if (ft_len > cap) {
-    const Vec3 capped = ft_len > 0 ? Vec3(ft * (cap / ft_len)) : Vec3::Zero();
-    // plastic slip this step = (|trial| - cap) / Kt, done against the capped force
-    if (kt > 0) out.friction_work = cap * (ft_len - cap) / kt;
-    ft = capped;
-    spring = ft + ct * vt;  // rewrite the spring from the capped force
-  } else {
-    out.damping_work += ct * vt.squaredNorm() * dt;
+  // the spring turned into the current plane (rotate_into_plane, step by step across lanes)
+  for (int l = 0; l < L; ++l) old_len[l] = springs[l]->norm();
+  for (int l = 0; l < L; ++l) *springs[l] -= springs[l]->dot(geom[l]->normal) * geom[l]->normal;
+  for (int l = 0; l < L; ++l) {
+    const double new_len = springs[l]->norm();
+    if (new_len > 0) *springs[l] *= old_len[l] / new_len;
   }
-  out.force = fn * n + ft;
-  return out;
+  for (int l = 0; l < L; ++l) {
+    Vec3& spring = *springs[l];
+    spring -= kt[l] * dt * vt[l];
+    Vec3 ft = spring - ct[l] * vt[l];
+    const double cap = params[l]->friction * out[l].fn;
+    const double ft_len = ft.norm();
+    out[l].friction_work = 0;
+    if (ft_len > cap) {
+      const Vec3 capped = ft_len > 0 ? Vec3(ft * (cap / ft_len)) : Vec3::Zero();
+      // plastic slip this step = (|trial| - cap) / Kt, done against the capped force
+      if (kt[l] > 0) out[l].friction_work = cap * (ft_len - cap) / kt[l];
+      ft = capped;
+      spring = ft + ct[l] * vt[l];  // rewrite the spring from the capped force
+    } else {
+      out[l].damping_work += ct[l] * vt[l].squaredNorm() * dt;
+    }
+    out[l].force = out[l].fn * geom[l]->normal + ft;
+  }
+}
+
+// One step of the contact law for one contact (contact_force_lanes with one lane).
+[[gnu::always_inline]] inline ContactOutput contact_force(const ContactParams& p, const ContactGeometry& g, double dt, Vec3& spring) {
+  const ContactParams* const params[1] = {&p};
+  const ContactGeometry* const geom[1] = {&g};
+  Vec3* const springs[1] = {&spring};
+  ContactOutput out[1];
+  contact_force_lanes<1>(params, geom, dt, springs, out);
+  return out[0];
 }
 
 // Rolling resistance (material.hpp): the rolling stiffness Kr (N m/rad) of a touching

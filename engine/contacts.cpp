@@ -29,12 +29,12 @@ inline void separate(Contact& c, ContactLoad& load, Vec3* couple, double overlap
   if (couple) *couple = Vec3::Zero();
 }
 
-// A candidate touching, in the geometry g (load.point set): the contact law's force,
-// spring and dissipation, and with a couple its rolling spring under the relative
-// angular velocity rel_omega (of the side the force acts on, less the other's).
-inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
-                           const ContactGeometry& g, const Vec3& rel_omega, double dt) {
-  const ContactOutput out = contact_force(params, g, dt, c.spring);
+// A candidate touching, in the geometry g (load.point set), whose contact law gave
+// `out` (force, spring, dissipation): its records, and with a couple its rolling spring
+// under the relative angular velocity rel_omega (of the side the force acts on, less
+// the other's).
+inline void record_touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
+                         const ContactGeometry& g, const ContactOutput& out, const Vec3& rel_omega, double dt) {
   c.touching = 1;
   c.overlap = g.overlap;
   load.force = out.force;
@@ -42,6 +42,13 @@ inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const Co
   if (couple) plastic += rolling_moment(params, g, out.fn, rel_omega, dt, *couple).plastic_work;
   load.friction_work = static_cast<float>(plastic);
   load.damping_work = static_cast<float>(out.damping_work);
+}
+
+// A candidate touching: the contact law, then its records (record_touch).
+inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
+                           const ContactGeometry& g, const Vec3& rel_omega, double dt) {
+  const ContactOutput out = contact_force(params, g, dt, c.spring);
+  record_touch(c, load, couple, params, g, out, rel_omega, dt);
   return out;
 }
 
@@ -56,40 +63,85 @@ struct WallSum {
 
 }  // namespace
 
+// Pairs are taken in chunks of this many records per scheduling unit; inside a chunk the
+// touching ones go through the contact law two at a time (contact_force_lanes).
+constexpr size_t kPairChunk = 512;
+
 void World::compute_contact_forces() {
   const double dt = settings.dt;
   const size_t np = pairs.size();
   pair_touching_.resize(np);
   uint8_t* const touched = pair_touching_.data();
+  const size_t chunks = (np + kPairChunk - 1) / kPairChunk;
   double worst = 0;
 #pragma omp parallel for schedule(static) reduction(max : worst)
-  for (size_t k = 0; k < np; ++k) {
-    Contact& c = pairs[k];
-    ContactLoad& load = pairs.loads[k];
-    Vec3* couple = rolling_ ? &pairs.couples[k] : nullptr;
-    const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
-    const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
-    const double dist2 = d.squaredNorm();
-    const double sum = ra + rb;
-    if (dist2 >= sum * sum) {
-      separate(c, load, couple, sum - std::sqrt(dist2));
-      touched[k] = 0;
-      continue;
+  for (size_t chunk = 0; chunk < chunks; ++chunk) {
+    // L touching pairs k[l], their centre-to-centre vectors and squared distances: the
+    // geometry, the law and the records, each step lane by lane
+    auto touch_lanes = [&]<int L>(const size_t (&k)[L], const Vec3 (&d)[L], const double (&dist2)[L]) {
+      ContactGeometry g[L];
+      const ContactParams* params[L];
+      const ContactGeometry* geom[L];
+      Vec3* springs[L];
+      ContactOutput out[L];
+      for (int l = 0; l < L; ++l) {
+        Contact& c = pairs[k[l]];
+        ContactLoad& load = pairs.loads[k[l]];
+        const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+        const double sum = ra + rb;
+        const double dist = std::sqrt(dist2[l]);
+        g[l].normal = d[l] / dist;
+        g[l].overlap = sum - dist;
+        load.point = sub_position[c.sub_a] + g[l].normal * (ra - 0.5 * g[l].overlap);
+        const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+        const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
+        const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
+        g[l].rel_velocity = vb - va;
+        g[l].eff_mass = effective_mass(mass[ba], mass[bb]);
+        g[l].eff_radius = ra * rb / sum;
+        params[l] = &pair_params[c.params];
+        geom[l] = &g[l];
+        springs[l] = &c.spring;
+      }
+      contact_force_lanes<L>(params, geom, dt, springs, out);
+      for (int l = 0; l < L; ++l) {
+        Contact& c = pairs[k[l]];
+        ContactLoad& load = pairs.loads[k[l]];
+        Vec3* couple = rolling_ ? &pairs.couples[k[l]] : nullptr;
+        const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+        record_touch(c, load, couple, *params[l], g[l], out[l], ang_velocity[bb] - ang_velocity[ba], dt);
+        worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
+      }
+    };
+    size_t pending_k[2];
+    Vec3 pending_d[2];
+    double pending_dist2[2];
+    int pending = 0;
+    const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
+    for (size_t k = begin; k < end; ++k) {
+      Contact& c = pairs[k];
+      const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
+      const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+      const double dist2 = d.squaredNorm();
+      const double sum = ra + rb;
+      if (dist2 >= sum * sum) {
+        separate(c, pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr, sum - std::sqrt(dist2));
+        touched[k] = 0;
+        continue;
+      }
+      touched[k] = 1;
+      pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
+      if (++pending == 2) {
+        touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
+        pending = 0;
+      }
     }
-    touched[k] = 1;
-    const double dist = std::sqrt(dist2);
-    ContactGeometry g;
-    g.normal = d / dist;
-    g.overlap = sum - dist;
-    load.point = sub_position[c.sub_a] + g.normal * (ra - 0.5 * g.overlap);
-    const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-    const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
-    const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
-    g.rel_velocity = vb - va;
-    g.eff_mass = effective_mass(mass[ba], mass[bb]);
-    g.eff_radius = ra * rb / sum;
-    touch(c, load, couple, pair_params[c.params], g, ang_velocity[bb] - ang_velocity[ba], dt);
-    worst = std::max(worst, g.overlap / std::min(ra, rb));
+    if (pending == 1) {
+      const size_t k1[1] = {pending_k[0]};
+      const Vec3 d1[1] = {pending_d[0]};
+      const double dist2_1[1] = {pending_dist2[0]};
+      touch_lanes.template operator()<1>(k1, d1, dist2_1);
+    }
   }
   max_overlap_ratio_seen_ = std::max(worst, wall_contact_forces());
 }
