@@ -37,6 +37,9 @@ struct IntegrationWork {
 // Entries ahead of the force gather whose contact loads are prefetched.
 constexpr uint32_t kGatherPrefetch = 24;
 
+// The load of a pair apart: no force, no work (its point is never weighted by a force).
+const ContactLoad kApartLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f};
+
 // sin and cos of a (half) rotation angle: Taylor series to x^8 below 1e-2 (error below
 // 1e-19, under double rounding), else libm. Rotations per step are tiny in quasi-static runs.
 inline void small_sincos(double x, double& s, double& c) {
@@ -142,7 +145,13 @@ void World::update_sub_positions() {
 
 // Sum of the contact forces and moments on body i, in the fixed order of its contact
 // index (sum onto clumps, seed 004 eq. 7-11); returns the body's share of this step's
-// slip and dashpot dissipation.
+// slip and dashpot dissipation. A pair apart has zero force, couple and work: it adds
+// exact zeros to sums that start at +0, so it is left out (the same bits). How, is
+// `Select`: true, a zero load stands in for it, chosen without a branch (spheres: half
+// their candidates touch, and a mispredicted skip per apart pair cost more than the
+// sums); false, it is skipped by a branch (clumps: most sub-sphere candidates are apart,
+// the branch is mostly right and the zero load's dependent read cost more).
+template <bool Select>
 inline void World::gather_body(size_t i, double& friction_work, double& damping_work) {
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
   double fric = 0, damp = 0;
@@ -154,11 +163,11 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
   for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
     // the loads of a body's side-B contacts lie far apart: ask for them ahead
     if (e + kGatherPrefetch < n_entries) __builtin_prefetch(&pairs.loads[body_contact_entry_[e + kGatherPrefetch] >> 1]);
-    // a pair apart has zero force, couple and work: skipped, it would add exact zeros to
-    // sums that start at +0 (so the same bits)
     const uint32_t entry = body_contact_entry_[e];
-    if (!touched[entry >> 1]) continue;
-    const ContactLoad& c = pairs.loads[entry >> 1];
+    if constexpr (!Select)
+      if (!touched[entry >> 1]) continue;
+    const ContactLoad* const choice[2] = {&kApartLoad, &pairs.loads[entry >> 1]};
+    const ContactLoad& c = Select ? *choice[touched[entry >> 1]] : pairs.loads[entry >> 1];
     const Vec3 fc = ((entry & 1u) ? 1.0 : -1.0) * c.force;
     f += fc;
     t += (c.point - p).cross(fc);
@@ -240,7 +249,7 @@ void World::move_bodies() {
       Quat q[L];
       for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
-        gather_body(b, work.friction, work.contact_damping);
+        gather_body<Sphere>(b, work.friction, work.contact_damping);
         const double m = mass[b];
         v_old[l] = velocity[b];
         w_old[l] = ang_velocity[b];

@@ -303,6 +303,7 @@ class World {
 
   // Material pairs (a <= b) that can touch: a body material with a body or wall material.
   std::vector<std::pair<size_t, size_t>> meeting_materials() const;
+  template <bool Select>
   void gather_body(size_t i, double& friction_work, double& damping_work);
   void update_sub_positions();
   void check_health() const;
