@@ -3,6 +3,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cstring>
+
 using namespace granlab;
 
 namespace {
@@ -103,4 +105,58 @@ TEST_CASE("materials of different laws refuse to meet", "[contact]") {
   a.model = ContactModel::linear;
   b.model = ContactModel::hertz_mindlin;
   CHECK_THROWS_AS(pair_params(a, b), std::invalid_argument);
+}
+
+TEST_CASE("the contact law in two lanes gives each contact the bits it gets alone", "[contact]") {
+  // The force phase runs touching pairs through contact_force_lanes<2>; a lane's result
+  // must not depend on its neighbour (the engine's bit-identity across thread counts
+  // and against the one-lane law rests on it). Sticking and sliding linear contacts, a
+  // Hertz-Mindlin one, with turned springs, against contact_force one at a time.
+  Material lin = test::linear_grain(1e5, 8e4, 0.3, 0.2);
+  lin.tangential_damping_ratio = 0.05;
+  Material hz;
+  hz.model = ContactModel::hertz_mindlin;
+  hz.restitution = 0.7;
+  hz.friction = 0.4;
+  const ContactParams pl = pair_params(lin, lin), ph = pair_params(hz, hz);
+  auto geometry = [](double theta, double overlap, const Vec3& v) {
+    ContactGeometry g;
+    g.normal = Vec3(std::cos(theta), std::sin(theta) * 0.6, std::sin(theta) * 0.8);
+    g.overlap = overlap;
+    g.rel_velocity = v;
+    g.eff_mass = 3.7e-6;
+    g.eff_radius = 4.1e-4;
+    return g;
+  };
+  const ContactGeometry g[4] = {geometry(0.3, 2e-6, Vec3(1e-4, -2e-5, 3e-5)),   // sticks
+                                geometry(1.1, 5e-6, Vec3(-3e-2, 4e-2, 1e-2)),    // slides
+                                geometry(2.0, 1e-7, Vec3(2e-3, 1e-3, -4e-3)),    // Hertz
+                                geometry(-0.7, 3e-6, Vec3(-1e-3, 5e-2, 2e-3))};  // slides
+  const ContactParams* law[4] = {&pl, &pl, &ph, &pl};
+  const Vec3 spring0[4] = {Vec3(0.01, -0.02, 0.005), Vec3(0.1, 0.05, -0.2), Vec3(-1e-3, 2e-3, 1e-3), Vec3(0, 0, 0)};
+  const double dt = 1e-7;
+  int sliding = 0;
+  for (int first = 0; first < 4; ++first) {
+    const int second = (first + 1) % 4;
+    Vec3 s_alone[2] = {spring0[first], spring0[second]}, s_lanes[2] = {spring0[first], spring0[second]};
+    const ContactOutput alone[2] = {contact_force(*law[first], g[first], dt, s_alone[0]),
+                                    contact_force(*law[second], g[second], dt, s_alone[1])};
+    const ContactParams* const params[2] = {law[first], law[second]};
+    const ContactGeometry* const geom[2] = {&g[first], &g[second]};
+    Vec3* const springs[2] = {&s_lanes[0], &s_lanes[1]};
+    ContactOutput lanes[2];
+    contact_force_lanes<2>(params, geom, dt, springs, lanes);
+    for (int l = 0; l < 2; ++l) {
+      INFO("contacts " << first << " and " << second << ", lane " << l);
+      CHECK(std::memcmp(&lanes[l].force, &alone[l].force, sizeof(Vec3)) == 0);
+      CHECK(std::memcmp(&s_lanes[l], &s_alone[l], sizeof(Vec3)) == 0);
+      CHECK(std::memcmp(&lanes[l].fn, &alone[l].fn, sizeof(double)) == 0);
+      CHECK(std::memcmp(&lanes[l].friction_work, &alone[l].friction_work, sizeof(double)) == 0);
+      CHECK(std::memcmp(&lanes[l].damping_work, &alone[l].damping_work, sizeof(double)) == 0);
+      CHECK(alone[l].fn > 0);
+      sliding += alone[l].friction_work > 0;
+    }
+  }
+  CHECK(sliding >= 2);      // slip was exercised, not only sticking
+  CHECK(sliding <= 6);      // and sticking too
 }
