@@ -66,7 +66,7 @@ double contact_elastic_energy(const ContactParams& p, double eff_radius, double 
 template <int L>
 [[gnu::always_inline]] inline void contact_force_lanes(const ContactParams* const (&params)[L], const ContactGeometry* const (&geom)[L],
                                                        double dt, Vec3* const (&springs)[L], ContactOutput (&out)[L]) {
-  double rate[L], fn_el[L], kt[L], ct[L], old_len[L];
+  double rate[L], fn_el[L], kt[L], ct[L];
   Vec3 vt[L];
   for (int l = 0; l < L; ++l) {
     const ContactParams& p = *params[l];
@@ -93,13 +93,7 @@ template <int L>
     out[l].fn = fn;
     out[l].damping_work = (fn - fn_el[l]) * rate[l] * dt;
   }
-  // the spring turned into the current plane (rotate_into_plane, step by step across lanes)
-  for (int l = 0; l < L; ++l) old_len[l] = springs[l]->norm();
-  for (int l = 0; l < L; ++l) *springs[l] -= springs[l]->dot(geom[l]->normal) * geom[l]->normal;
-  for (int l = 0; l < L; ++l) {
-    const double new_len = springs[l]->norm();
-    if (new_len > 0) *springs[l] *= old_len[l] / new_len;
-  }
+  for (int l = 0; l < L; ++l) rotate_into_plane(*springs[l], geom[l]->normal);
   for (int l = 0; l < L; ++l) {
     Vec3& spring = *springs[l];
     spring -= kt[l] * dt * vt[l];
