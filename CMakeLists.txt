@@ -59,7 +59,7 @@ target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
 add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp analysis/macro.cpp analysis/hdf5_output.cpp
                                     analysis/shape.cpp analysis/band.cpp analysis/local_measures.cpp
-                                    analysis/band_source.cpp analysis/stress.cpp)
+                                    analysis/band_source.cpp analysis/stress.cpp analysis/failure_criteria.cpp)
 target_link_libraries(granlab_analysis PUBLIC granlab_engine PRIVATE HDF5::HDF5 NLopt::nlopt ${VORO_LIBRARY})
 target_include_directories(granlab_analysis PRIVATE ${VORO_INCLUDE_DIR})
 
@@ -78,7 +78,7 @@ add_library(granlab_app STATIC app/config/json_reader.cpp app/config/scene.cpp a
                                app/config/calibrate_config.cpp
                                app/run_folder.cpp app/simulate.cpp app/campaign.cpp app/shape_tool.cpp
                                app/output_folder.cpp app/gnuplot.cpp app/calibrate_tool.cpp app/calibrate_report.cpp
-                               app/band_tool.cpp app/report.cpp app/slurm.cpp app/mpi_runner.cpp)
+                               app/band_tool.cpp app/report.cpp app/study_tool.cpp app/study_stats.cpp app/slurm.cpp app/mpi_runner.cpp)
 target_link_libraries(granlab_app PUBLIC granlab_lab granlab_calibrate nlohmann_json::nlohmann_json)
 target_compile_definitions(granlab_app PUBLIC GRANLAB_VERSION="${PROJECT_VERSION}")
 if(MPI_C_FOUND)

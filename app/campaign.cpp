@@ -4,6 +4,7 @@
 #include "output_folder.hpp"
 #include "run_folder.hpp"
 
+#include <fnmatch.h>
 #include <omp.h>
 #include <signal.h>
 #include <sys/mman.h>
@@ -41,7 +42,9 @@ std::string safe_label(std::string s) {
 std::string value_label(const Json& v) { return safe_label(v.is_string() ? v.get<std::string>() : v.dump()); }
 
 // A run is complete when granlab wrote its folder, its files match their manifest and it
-// ran the same config. Otherwise `why` says what is wrong with a folder that is there.
+// ran the same config, its name and description aside (labels that reach nothing the run
+// computes: a campaign renamed, or its description edited, keeps its hours of runs).
+// Otherwise `why` says what is wrong with a folder that is there.
 bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
   why.clear();
   if (!fs::exists(dir)) return false;
@@ -53,7 +56,9 @@ bool run_complete(const fs::path& dir, const Json& config, std::string& why) {
   if (!why.empty()) return false;
   try {
     std::ifstream in(dir / "config.json");
-    if (Json::parse(in) == config) return true;
+    Json ran = Json::parse(in), wanted = config;
+    for (const char* label : {"name", "description"}) ran.erase(label), wanted.erase(label);
+    if (ran == wanted) return true;
   } catch (...) {
   }
   why = "ran another config";
@@ -252,6 +257,22 @@ std::vector<size_t> shared_preparations(const std::vector<CampaignRun>& runs, co
       leaders.push_back(static_cast<size_t>(members.front() - runs.data()));
   std::sort(leaders.begin(), leaders.end());
   return leaders;
+}
+
+std::vector<CampaignRun> runs_matching(const std::vector<CampaignRun>& runs, const std::vector<std::string>& patterns) {
+  std::vector<CampaignRun> out;
+  for (const std::string& p : patterns) {
+    bool any = false;
+    for (const CampaignRun& r : runs) any = any || fnmatch(p.c_str(), r.name.c_str(), 0) == 0;
+    if (!any) throw ConfigError("--only", "\"" + p + "\" matches no run of the campaign (its first run is " + runs.front().name + ")");
+  }
+  for (const CampaignRun& r : runs)
+    for (const std::string& p : patterns)
+      if (fnmatch(p.c_str(), r.name.c_str(), 0) == 0) {
+        out.push_back(r);
+        break;
+      }
+  return out;
 }
 
 int prepare_shared(const std::vector<CampaignRun>& runs, size_t leader, const std::string& dir) {

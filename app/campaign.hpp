@@ -27,6 +27,11 @@ struct CampaignRun {
 // swept pointer) on bad input.
 std::vector<CampaignRun> expand_campaign(const Json& campaign);
 
+// The runs (in the campaign's order) whose names match any of `patterns` (fnmatch: *
+// and ?, no path rules): `granlab run --only`. ConfigError naming --only for a pattern
+// that matches no run.
+std::vector<CampaignRun> runs_matching(const std::vector<CampaignRun>& runs, const std::vector<std::string>& patterns);
+
 struct CampaignOptions {
   int jobs = 0;            // parallel runs; 0: one per core
   int threads = 0;         // cores the campaign uses in all (threads x runs); 0: all

@@ -7,6 +7,7 @@
 //   granlab band SOURCE -o DIR            the shear band of a run (results.h5) or a CSV
 //   granlab report DIR                    curves, bands and one table for a campaign
 //   granlab calibrate CALIBRATION.json -o DIR   fit, residual, traced effect, error before and after
+//   granlab study DIR -o OUT              the seed study's conclusions point by point (SEED_STUDY.md)
 // Exit status: 0 done, 2 bad input (the message names the JSON path, the file and line,
 // or the option), 3 the run went unstable (the message says what was seen), 1 anything else.
 #include "campaign.hpp"
@@ -20,6 +21,7 @@
 #include "report.hpp"
 #include "shape_tool.hpp"
 #include "simulate.hpp"
+#include "study_tool.hpp"
 #include "mpi_runner.hpp"
 #include "slurm.hpp"
 
@@ -64,6 +66,10 @@ int granlab_main(int argc, char** argv, bool mpi) {
   run->add_flag("--check", check_only, check_help);
   sim->add_flag("--check", check_only, check_help);
   run->add_flag("--timers", timers, "Print where each run's time went (phases of the step; also in summary.json)");
+  std::vector<std::string> only;
+  run->add_option("--only", only,
+                  "Run only the runs whose names match this pattern (* and ?, as in 'seed=1_*'; repeat it for several): "
+                  "the campaign's other runs are left as they are");
   long task = -1;
   int cpus_per_task = 1;
   bool slurm = false, submit = false;
@@ -118,6 +124,16 @@ int granlab_main(int argc, char** argv, bool mpi) {
   report->add_option("--since", report_opt.band_since, "Band analysis of the increment from this frame");
   report->add_flag("--no-plots", report_no_plots, "Skip the gnuplot pictures");
 
+  std::string study_dir, study_out;
+  bool study_no_plots = false;
+  CLI::App* study = app.add_subcommand(
+      "study", "Judge the seed study's conclusions from its campaigns (examples/seed_study/): SEED_STUDY.md, study.json, figures/");
+  study->add_option("dir", study_dir, "The study's folder: campaign folders b_sweep, plane_strain, shapes, confinement, constant_volume")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  study->add_option("-o,--output", study_out, "Output folder: SEED_STUDY.md, study.json, figures/")->required();
+  study->add_flag("--no-plots", study_no_plots, "Skip the gnuplot pictures");
+
   std::string calibration_file, calibration_dir;
   granlab::CalibrateOptions cal_opt;
   bool cal_no_plots = false;
@@ -165,7 +181,11 @@ int granlab_main(int argc, char** argv, bool mpi) {
     if (run->parsed()) {
       granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
-      const auto runs = granlab::expand_campaign(campaign);
+      auto runs = granlab::expand_campaign(campaign);
+      if (!only.empty()) {
+        if (slurm || task >= 0) throw granlab::ConfigError("--only", slurm ? "not with --slurm (the array runs every run)" : "not with --task (it names one run already)");
+        runs = granlab::runs_matching(runs, only);
+      }
       if (mpi && (check_only || slurm || task >= 0))
         throw granlab::ConfigError(check_only ? "--check" : slurm ? "--slurm" : "--task", "not under mpirun (run it alone)");
       if (check_only) {
@@ -233,6 +253,12 @@ int granlab_main(int argc, char** argv, bool mpi) {
       report_opt.plots = !report_no_plots;
       const int n = granlab::write_report(report_dir, report_opt);
       std::fprintf(stderr, "granlab report: %d run(s) -> %s/report.html\n", n, report_dir.c_str());
+    }
+    if (study->parsed()) {
+      granlab::StudyOptions o;
+      o.plots = !study_no_plots;
+      const int n = granlab::write_seed_study(study_dir, study_out, o);
+      std::fprintf(stderr, "granlab study: %d conclusion(s) judged -> %s/SEED_STUDY.md\n", n, study_out.c_str());
     }
     if (sim->parsed()) {
       granlab::check_output_folder(out_dir, {scene});

@@ -17,7 +17,8 @@ set(granlab_fast_tests
   test_output_safety.cpp
   test_calibrate.cpp
   test_bad_input.cpp
-  test_config.cpp)
+  test_config.cpp
+  test_study_stats.cpp)
 set(granlab_slow_tests
   test_chung_ooi.cpp
   test_determinism.cpp
@@ -28,7 +29,8 @@ set(granlab_slow_tests
   test_membrane.cpp
   test_servo.cpp
   test_checkpoint.cpp
-  test_cluster.cpp)
+  test_cluster.cpp
+  test_study.cpp)
 # ctest splits a discovered name at ';', and the pieces then match no case and "pass":
 # a test name with one would silently never run
 foreach(f ${granlab_fast_tests} ${granlab_slow_tests})

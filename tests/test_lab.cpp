@@ -126,6 +126,15 @@ TEST_CASE("a campaign skips complete runs, reruns changed ones, and never overwr
   CHECK(r.err.find("seed=5 is complete, skipped") != std::string::npos);
   CHECK(r.err.find("seed=6 is complete, skipped") != std::string::npos);
   CHECK(fs::last_write_time(out / "seed=5" / "summary.json") == stamp);
+  // a new name or description is a label, not physics: the runs stay complete
+  Json relabelled = c;
+  relabelled["name"] = "renamed";
+  relabelled["description"] = "the same runs, described again";
+  r = granlab_run(relabelled, out, "relabelled.json");
+  CHECK(r.status == 0);
+  CHECK(r.err.find("seed=5 is complete, skipped") != std::string::npos);
+  CHECK(r.err.find("seed=6 is complete, skipped") != std::string::npos);
+  CHECK(fs::last_write_time(out / "seed=5" / "summary.json") == stamp);
   // change one run's config: only that one reruns
   c["sweep"] = {{"/specimen/seed", {5, 7}}};
   r = granlab_run(c, out);

@@ -1,0 +1,51 @@
+// app/study_stats.hpp -- the statistics of a study over packing seeds (study_tool.hpp):
+// a group's median and 5-95 % range, and the verdict on a claimed trend against the
+// seeds' scatter.
+//
+// The range is by nearest rank: the p-quantile is the smallest value with at least a
+// fraction p of the values at or below it, so that for fewer than 20 seeds the 5-95 %
+// range is the smallest and largest value. A verdict weighs an effect by its t
+// statistic, effect / standard error: the difference of two groups' means over
+// sqrt(s_a^2/n_a + s_b^2/n_b), or a least-squares slope over every run over its
+// standard error sqrt(SSR / (n - 2) / Sxx). |t| >= 2 with the claimed sign agrees, |t| >= 2
+// against it does not agree, smaller |t| is not resolved; without a scatter to weigh
+// it by (one run per group, or two points on a line) it is not tested.
+#pragma once
+
+#include "config/json_reader.hpp"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace granlab::study {
+
+struct Spread {
+  int n = 0;
+  double median = NAN, lo = NAN, hi = NAN, mean = NAN, var = NAN;  // var: sample variance (n >= 2)
+};
+
+// Non-finite values are left out.
+Spread spread_of(std::vector<double> v);
+
+struct Verdict {
+  std::string word;  // agrees, does not agree, not resolved, not tested, not run
+  std::string why;
+};
+
+// An effect expected with sign `sign` (+1 or -1) and its standard error; `what` names it.
+Verdict judge(double effect, double se, int sign, const std::string& what);
+// mean(a) - mean(b), expected with `sign`.
+Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int sign, const std::string& what);
+// The slope of y on x over the pairs where both are finite, expected with `sign`.
+Verdict trend(const std::vector<double>& x, const std::vector<double>& y, int sign, const std::string& what);
+// Both must agree; the worse verdict otherwise.
+Verdict both(const Verdict& a, const Verdict& b);
+
+// x with printf format `f`, or "-" when not finite.
+std::string num(double x, const char* f = "%.1f");
+// "38.0 [36.6-39.8] (8)": the median, the 5-95 % range and the number of runs.
+std::string text(const Spread& s, const char* f = "%.1f");
+Json to_json(const Spread& s);
+
+}  // namespace granlab::study

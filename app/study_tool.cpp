@@ -1,0 +1,644 @@
+// app/study_tool.cpp -- see study_tool.hpp.
+#include "study_tool.hpp"
+
+#include "../analysis/failure_criteria.hpp"
+#include "../analysis/shape.hpp"
+#include "../calibrate/features.hpp"
+#include "config/run_config.hpp"
+#include "gnuplot.hpp"
+#include "output_folder.hpp"
+#include "report.hpp"
+#include "study_stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+namespace granlab {
+
+using namespace study;
+
+namespace {
+
+constexpr double kDeg = 180 / std::numbers::pi;
+const char* const kCampaigns[] = {"b_sweep", "plane_strain", "shapes", "confinement", "constant_volume"};
+
+// The shearing rows of a run's macro.csv, by column.
+using Columns = std::map<std::string, std::vector<double>>;
+
+Columns read_shear_rows(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::vector<std::string> names;
+  Columns out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (names.empty()) {
+      names = cells;
+      continue;
+    }
+    if (cells.size() != names.size() || cells[2].rfind("shear", 0) != 0) continue;
+    for (size_t k = 0; k < cells.size(); ++k)
+      if (k != 2) out[names[k]].push_back(std::strtod(cells[k].c_str(), nullptr));
+  }
+  return out;
+}
+
+struct StudyRun {
+  std::string campaign, name;
+  Json summary, band;
+  Columns rows;
+  double b_target = NAN, sigma3 = NAN, sphericity = NAN, angularity = NAN;
+  std::string path, shape;
+  bool detected = false;
+  double band_deg = NAN;
+  std::string pattern = "none";
+
+  double get(const char* key) const {
+    return summary.contains(key) && summary[key].is_number() ? summary[key].get<double>() : NAN;
+  }
+  double last(const char* column) const {
+    const auto it = rows.find(column);
+    return it == rows.end() || it->second.empty() ? NAN : it->second.back();
+  }
+  // phi_mob at the end of shearing, deg
+  double phi_end() const { return std::asin(std::clamp(last("sin_phi"), -1.0, 1.0)) * kDeg; }
+  double ratio(const char* measure) const {
+    if (!detected || !band.contains("inside_outside")) return NAN;
+    const Json& io = band["inside_outside"];
+    return io.contains(measure) && io[measure].contains("ratio") && io[measure]["ratio"].is_number()
+               ? io[measure]["ratio"].get<double>()
+               : NAN;
+  }
+};
+
+// What a run's config says of its factors (typed, through the run reader).
+void read_factors(StudyRun& r, const Json& config) {
+  const RunDef def = read_run(config);
+  for (const StageDef& s : def.stages) {
+    if (const auto* c = std::get_if<ConsolidationDef>(&s)) r.sigma3 = c->stress;
+    if (const auto* sh = std::get_if<ShearDef>(&s)) {
+      if (sh->sigma3) r.sigma3 = *sh->sigma3;
+      r.path = shear_path_name(sh->path);
+      if (sh->true_triaxial()) r.b_target = sh->b_target();
+    }
+  }
+  const SpecimenDef& sp = def.specimen;
+  std::string name = sp.templates.empty() ? "" : sp.templates.front().first;
+  double most = -1;
+  for (const TemplateShare& m : sp.mix)
+    if (m.fraction > most) most = m.fraction, name = m.name;
+  for (const auto& [n, t] : sp.templates)
+    if (n == name) {
+      const ShapeIndices s = shape_indices(t.spheres);
+      r.sphericity = s.sphericity;
+      r.angularity = s.angularity_deg;
+    }
+  r.shape = name;
+}
+
+void read_band(StudyRun& r) {
+  const Json& b = r.band;
+  if (!b.is_object()) return;
+  r.pattern = b.value("pattern", std::string("none"));
+  if (b.contains("band") && b["band"].is_object() && b["band"].value("status", "") == "detected") {
+    r.detected = true;
+    r.band_deg = b["band"]["inclination_deg"].get<double>();
+  }
+}
+
+std::vector<StudyRun> read_campaign(const fs::path& dir, const std::string& campaign, const StudyOptions& opt) {
+  ReportOptions ro;
+  ro.plots = opt.plots;
+  write_report(dir.string(), ro);  // every complete run's band into RUN/band/, and the campaign's page
+  std::vector<fs::path> dirs;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_directory() && fs::exists(e.path() / "summary.json") && fs::exists(e.path() / "band" / "band.json"))
+      dirs.push_back(e.path());
+  std::sort(dirs.begin(), dirs.end());
+  std::vector<StudyRun> runs;
+  for (const fs::path& d : dirs) {
+    StudyRun r;
+    r.campaign = campaign;
+    r.name = d.filename().string();
+    r.summary = read_json_file((d / "summary.json").string());
+    r.band = read_json_file((d / "band" / "band.json").string());
+    read_factors(r, read_json_file((d / "config.json").string()));
+    r.rows = read_shear_rows(d / "macro.csv");
+    read_band(r);
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+// ---- runs in groups -------------------------------------------------------------------
+
+using Group = std::vector<const StudyRun*>;
+
+std::map<double, Group> group_by(const std::vector<StudyRun>& runs, const std::function<double(const StudyRun&)>& key) {
+  std::map<double, Group> g;
+  for (const StudyRun& r : runs)
+    if (std::isfinite(key(r))) g[key(r)].push_back(&r);
+  return g;
+}
+
+std::vector<double> values(const Group& g, const std::function<double(const StudyRun&)>& f) {
+  std::vector<double> v;
+  for (const StudyRun* r : g) v.push_back(f(*r));
+  return v;
+}
+
+double phi_of(const StudyRun& r) { return r.get("phi_max_deg"); }
+double psi_of(const StudyRun& r) { return r.get("psi_max_deg"); }
+double band_of(const StudyRun& r) { return r.band_deg; }
+
+// Medians over a group's runs of a column against eps1, on a common grid of eps1.
+struct MedianCurve {
+  std::vector<double> eps;
+  std::vector<Spread> at;
+};
+
+MedianCurve median_curve(const Group& g, const char* column, const std::function<double(double)>& map = nullptr) {
+  MedianCurve m;
+  double end = 1e9;
+  for (const StudyRun* r : g) {
+    const auto e = r->rows.find("eps1");
+    if (e == r->rows.end() || e->second.empty() || !r->rows.count(column)) return m;
+    end = std::min(end, e->second.back());
+  }
+  if (g.empty() || !(end > 0)) return m;
+  const int steps = std::max(2, static_cast<int>(std::floor(end / 0.0025)));
+  for (int k = 0; k <= steps; ++k) {
+    const double eps = end * k / steps;
+    std::vector<double> v;
+    for (const StudyRun* r : g) {
+      const double y = interpolate(r->rows.at("eps1"), r->rows.at(column), eps);
+      v.push_back(map ? map(y) : y);
+    }
+    m.eps.push_back(eps);
+    m.at.push_back(spread_of(v));
+  }
+  return m;
+}
+
+// ---- the page -------------------------------------------------------------------------
+
+struct Claim {
+  std::string source, claim, granlab, published;
+  Verdict verdict;
+};
+
+void plot(const fs::path& dir, const std::string& name, const std::string& body, bool on) {
+  const fs::path gp = dir / (name + ".gp");
+  std::ofstream(gp) << "set terminal pngcairo size 900,600 noenhanced\nset output '" << name << ".png'\n"
+                    << "set datafile separator ','\nset key outside right\nset grid\n"
+                    << body << '\n';
+  if (on && !run_gnuplot(dir, gp.filename().string()))
+    std::fprintf(stderr, "granlab study: gnuplot failed on %s\n", gp.c_str());
+}
+
+class Study {
+ public:
+  Study(std::map<std::string, std::vector<StudyRun>> c, fs::path figures, bool plots)
+      : c_(std::move(c)), fig_(std::move(figures)), plots_(plots) {}
+
+  std::vector<Claim> claims;
+  Json groups = Json::object();
+
+  void b_sweep();
+  void plane_strain();
+  void shapes();
+  void confinement();
+  void inside_outside();
+  void constant_volume();
+
+ private:
+  const std::vector<StudyRun>& runs(const char* campaign) const {
+    static const std::vector<StudyRun> none;
+    const auto it = c_.find(campaign);
+    return it == c_.end() ? none : it->second;
+  }
+  bool missing(const char* campaign, const std::string& source, const std::string& claim, const std::string& published) {
+    if (!runs(campaign).empty()) return false;
+    claims.push_back({source, claim, "-", published, {"not run", std::string("no complete run in ") + campaign + "/"}});
+    return true;
+  }
+  Group ctc() const {
+    Group g;
+    for (const StudyRun& r : runs("b_sweep"))
+      if (r.b_target == 0) g.push_back(&r);
+    return g;
+  }
+
+  std::map<std::string, std::vector<StudyRun>> c_;
+  fs::path fig_;
+  bool plots_;
+};
+
+void Study::b_sweep() {
+  const char* s004 = "seed 004, sec. 4 (fig. 9)";
+  const std::string claim1 = "phi_max rises from b = 0 to about b = 0.5, then falls toward b = 1";
+  if (missing("b_sweep", s004, claim1, "Ochiai & Lade 1983; fig. 9")) {
+    missing("b_sweep", "seed 004, sec. 4 (fig. 8b)", "dilation grows with b", "fig. 8b");
+    missing("b_sweep", "seed 004, sec. 4 (fig. 13)", "the band's inclination grows with b (b = 0.5 slightly below 0.25)", "fig. 13");
+    missing("b_sweep", "seed 004, sec. 4 (figs. 10-11)", "3D band: pyramid at b = 0, prism at every other b and in plane strain", "figs. 10-11");
+    missing("b_sweep", "issue 18's goal", "phi(b) within 3 deg RMS of Lade-Duncan, peak at 0.25 <= b <= 0.75, phi(1) below it", "Lade & Duncan 1975");
+    return;
+  }
+  const auto& all = runs("b_sweep");
+  const auto by_b = group_by(all, [](const StudyRun& r) { return r.b_target; });
+  std::map<double, Spread> phi, psi, angle;
+  std::string phis, psis, angles;
+  for (const auto& [b, g] : by_b) {
+    phi[b] = spread_of(values(g, phi_of));
+    psi[b] = spread_of(values(g, psi_of));
+    angle[b] = spread_of(values(g, band_of));
+    const std::string at = " at b " + num(b, "%.2g");
+    phis += (phis.empty() ? "" : "; ") + text(phi[b]) + at;
+    psis += (psis.empty() ? "" : "; ") + text(psi[b]) + at;
+    angles += (angles.empty() ? "" : "; ") + text(angle[b]) + at;
+    groups["b_sweep"].push_back({{"b", b}, {"phi_max_deg", to_json(phi[b])}, {"psi_max_deg", to_json(psi[b])},
+                                 {"band_deg", to_json(angle[b])}, {"runs", g.size()}});
+  }
+  // the rise to an interior peak and the fall past it
+  double peak_b = NAN, peak = -1e9;
+  for (const auto& [b, s] : phi)
+    if (b >= 0.25 && b <= 0.75 && s.median > peak) peak = s.median, peak_b = b;
+  double top_b = NAN, top = -1e9;
+  for (const auto& [b, s] : phi)
+    if (s.median > top) top = s.median, top_b = b;
+  Verdict v1{"not tested", "needs runs at b = 0, at b = 1 and between 0.25 and 0.75"};
+  if (by_b.count(0) && by_b.count(1) && std::isfinite(peak_b)) {
+    v1 = both(compare(values(by_b.at(peak_b), phi_of), values(by_b.at(0), phi_of), +1, "rise to b " + num(peak_b, "%.2g")),
+              compare(values(by_b.at(peak_b), phi_of), values(by_b.at(1), phi_of), +1, "excess over b = 1"));
+    v1.why = "largest median at b " + num(top_b, "%.2g") + "; " + v1.why;
+  }
+  claims.push_back({s004, claim1, "phi_max (deg) " + phis, "rise to b about 0.5, then a fall (fig. 9)", v1});
+
+  std::vector<double> bs, ps, as;
+  for (const StudyRun& r : all) bs.push_back(r.b_target), ps.push_back(psi_of(r)), as.push_back(r.band_deg);
+  claims.push_back({"seed 004, sec. 4 (fig. 8b)", "dilation grows with b", "psi_max (deg) " + psis, "fig. 8b",
+                    trend(bs, ps, +1, "psi_max on b")});
+  std::string detected;
+  for (const auto& [b, g] : by_b) {
+    int n = 0;
+    for (const StudyRun* r : g) n += r->detected;
+    detected += (detected.empty() ? "" : ", ") + std::to_string(n) + "/" + std::to_string(g.size());
+  }
+  Verdict v3 = trend(bs, as, +1, "band angle on b");
+  v3.why += "; bands detected per b: " + detected;
+  if (by_b.count(0.25) && by_b.count(0.5))
+    v3.why += "; b 0.5 - b 0.25: " + num(angle[0.5].median - angle[0.25].median, "%+.1f") + " deg";
+  claims.push_back({"seed 004, sec. 4 (fig. 13)", "the band's inclination grows with b (b = 0.5 slightly below 0.25)",
+                    "band angle (deg, detected bands) " + angles, "fig. 13; Lade & Wang 2001", v3});
+
+  // the 3D pattern: pyramid at b = 0, prism elsewhere
+  int pyr0 = 0, n0 = 0, prism = 0, n1 = 0;
+  for (const StudyRun& r : all) {
+    if (!r.detected) continue;
+    if (r.b_target == 0) ++n0, pyr0 += r.pattern == "pyramid";
+    else ++n1, prism += r.pattern == "prism";
+  }
+  for (const StudyRun& r : runs("plane_strain"))
+    if (r.detected) ++n1, prism += r.pattern == "prism";
+  Verdict v4{"not tested", "no detected band at b = 0 or at b > 0"};
+  if (n0 > 0 && n1 > 0) {
+    const bool ok = 2 * pyr0 > n0 && 2 * prism > n1;
+    v4 = {ok ? "agrees" : "does not agree", "pyramid in " + std::to_string(pyr0) + " of " + std::to_string(n0) +
+                                                " detected bands at b = 0, prism in " + std::to_string(prism) + " of " +
+                                                std::to_string(n1) + " at b > 0 and in plane strain (a majority of each is the bar)"};
+  }
+  claims.push_back({"seed 004, sec. 4 (figs. 10-11)", "3D band: pyramid at b = 0, prism at every other b and in plane strain",
+                    v4.word == "not tested" ? "-" : v4.why, "figs. 10-11", v4});
+
+  // phi(b) against the criteria, calibrated at granlab's own b = 0
+  std::ofstream csv(fig_ / "phi_b.csv");
+  csv << "b,runs,phi_max_median_deg,phi_max_p5_deg,phi_max_p95_deg,lade_duncan_deg,matsuoka_nakai_deg\n";
+  double ld2 = 0, mn2 = 0;
+  int nb = 0;
+  const bool calibrated = phi.count(0) && std::isfinite(phi[0].median);
+  for (const auto& [b, s] : phi) {
+    const double ld = calibrated ? criterion_phi_deg(FailureCriterion::lade_duncan, phi[0].median, b) : NAN;
+    const double mn = calibrated ? criterion_phi_deg(FailureCriterion::matsuoka_nakai, phi[0].median, b) : NAN;
+    csv << b << ',' << s.n << ',' << s.median << ',' << s.lo << ',' << s.hi << ',' << ld << ',' << mn << '\n';
+    if (calibrated && b > 0) ld2 += std::pow(s.median - ld, 2), mn2 += std::pow(s.median - mn, 2), ++nb;
+  }
+  csv.close();
+  if (calibrated) {
+    std::ofstream cr(fig_ / "phi_b_criteria.csv");
+    cr << "b,lade_duncan_deg,matsuoka_nakai_deg\n";
+    for (int k = 0; k <= 20; ++k)
+      cr << 0.05 * k << ',' << criterion_phi_deg(FailureCriterion::lade_duncan, phi[0].median, 0.05 * k) << ','
+         << criterion_phi_deg(FailureCriterion::matsuoka_nakai, phi[0].median, 0.05 * k) << '\n';
+  }
+  const double ld_rms = nb ? std::sqrt(ld2 / nb) : NAN, mn_rms = nb ? std::sqrt(mn2 / nb) : NAN;
+  Verdict v5{"not tested", "needs b = 0 and other b"};
+  if (nb > 0 && by_b.count(1)) {
+    const bool ok = ld_rms <= 3 && top_b >= 0.25 && top_b <= 0.75 && phi[1].median < top;
+    v5 = {ok ? "agrees" : "does not agree", "RMS " + num(ld_rms, "%.1f") + " deg against Lade-Duncan (" + num(mn_rms, "%.1f") +
+                                               " against Matsuoka-Nakai) over the b > 0 medians; largest median at b " +
+                                               num(top_b, "%.2g") + "; phi(1) " + num(phi[1].median) + " against the largest " + num(top)};
+  }
+  claims.push_back({"issue 18's goal", "phi(b) within 3 deg RMS of Lade-Duncan, peak at 0.25 <= b <= 0.75, phi(1) below it",
+                    "LD RMS " + num(ld_rms) + " deg, MN RMS " + num(mn_rms) + " deg", "Lade & Duncan 1975, Matsuoka & Nakai 1974", v5});
+  plot(fig_, "phi_b",
+       "set xlabel 'b = (s2 - s3)/(s1 - s3)'\nset ylabel 'phi_max (deg)'\nset xrange [-0.05:1.05]\n"
+       "plot 'phi_b.csv' every ::1 using 1:3:4:5 with yerrorbars pt 7 title 'granlab, median and 5-95 % over seeds'" +
+           std::string(calibrated ? ", 'phi_b_criteria.csv' every ::1 using 1:2 with lines lw 2 title 'Lade-Duncan', "
+                                    "'phi_b_criteria.csv' every ::1 using 1:3 with lines lw 2 dt 2 title 'Matsuoka-Nakai'"
+                                  : ""),
+       plots_);
+
+  // band angle against b, with the theory lines from the group medians
+  std::ofstream ba(fig_ / "band_angle_b.csv");
+  ba << "b,runs,detected,band_median_deg,band_p5_deg,band_p95_deg,mohr_coulomb_deg,roscoe_deg,arthur_deg\n";
+  for (const auto& [b, s] : angle) {
+    const double f = phi[b].median, p = psi[b].median;
+    ba << b << ',' << by_b.at(b).size() << ',' << s.n << ',' << s.median << ',' << s.lo << ',' << s.hi << ','
+       << 45 + f / 2 << ',' << 45 + p / 2 << ',' << 45 + (f + p) / 4 << '\n';
+  }
+  ba.close();
+  plot(fig_, "band_angle_b",
+       "set xlabel 'b'\nset ylabel 'band inclination to X3 (deg)'\nset xrange [-0.05:1.05]\n"
+       "plot 'band_angle_b.csv' every ::1 using 1:4:5:6 with yerrorbars pt 7 title 'granlab (detected bands)', "
+       "'' every ::1 using 1:7 with lines title 'Mohr-Coulomb 45 + phi/2', '' every ::1 using 1:8 with lines title 'Roscoe 45 + psi/2', "
+       "'' every ::1 using 1:9 with lines title 'Arthur 45 + (phi + psi)/4'",
+       plots_);
+
+  // phi_mob and eps_v against eps_a per b (fig. 8), medians over seeds
+  std::ofstream cb(fig_ / "curves_b.csv");
+  cb << "b,eps_a,runs,phi_mob_median_deg,phi_mob_p5_deg,phi_mob_p95_deg,eps_v_median,eps_v_p5,eps_v_p95\n";
+  std::string pl1, pl2;
+  for (const auto& [b, g] : by_b) {
+    const MedianCurve f = median_curve(g, "sin_phi", [](double s) { return std::asin(std::clamp(s, -1.0, 1.0)) * kDeg; });
+    const MedianCurve v = median_curve(g, "eps_v");
+    for (size_t k = 0; k < f.eps.size() && k < v.eps.size(); ++k)
+      cb << b << ',' << f.eps[k] << ',' << f.at[k].n << ',' << f.at[k].median << ',' << f.at[k].lo << ',' << f.at[k].hi << ','
+         << v.at[k].median << ',' << v.at[k].lo << ',' << v.at[k].hi << '\n';
+    const std::string sel = "($1 == " + num(b, "%.6g") + " ? $";
+    pl1 += std::string(pl1.empty() ? "" : ", ") + "'curves_b.csv' every ::1 using 2:" + sel + "4 : 1/0) with lines lw 2 title 'b = " + num(b, "%.2g") + "'";
+    pl2 += std::string(pl2.empty() ? "" : ", ") + "'curves_b.csv' every ::1 using 2:" + sel + "7 : 1/0) with lines lw 2 title 'b = " + num(b, "%.2g") + "'";
+  }
+  cb.close();
+  plot(fig_, "phi_mob_b", "set xlabel 'eps_a'\nset ylabel 'phi_mob (deg), median over seeds'\nplot " + pl1, plots_);
+  plot(fig_, "eps_v_b", "set xlabel 'eps_a'\nset ylabel 'eps_v (dilation positive), median over seeds'\nplot " + pl2, plots_);
+}
+
+void Study::plane_strain() {
+  const char* s = "seed 004, sec. 4 (figs. 14-15)";
+  if (missing("plane_strain", s, "plane strain (PSC): higher phi_max than triaxial compression (CTC)", "figs. 14-15")) {
+    missing("plane_strain", s, "PSC: more dilation than CTC", "fig. 14b");
+    missing("plane_strain", s, "PSC: the band inclined more than in CTC", "sec. 4");
+    missing("plane_strain", "seed 004, fig. 15", "PSC: the measured b is about 0.3", "fig. 15");
+    return;
+  }
+  Group psc;
+  for (const StudyRun& r : runs("plane_strain")) psc.push_back(&r);
+  const Group tc = ctc();
+  const Spread p1 = spread_of(values(psc, phi_of)), p0 = spread_of(values(tc, phi_of));
+  const Spread d1 = spread_of(values(psc, psi_of)), d0 = spread_of(values(tc, psi_of));
+  const Spread a1 = spread_of(values(psc, band_of)), a0 = spread_of(values(tc, band_of));
+  const std::string no_ctc = tc.empty() ? " (no b = 0 run in b_sweep/ yet)" : "";
+  claims.push_back({s, "plane strain (PSC): higher phi_max than triaxial compression (CTC)",
+                    "phi_max (deg) PSC " + text(p1) + ", CTC " + text(p0) + no_ctc, "figs. 14-15",
+                    compare(values(psc, phi_of), values(tc, phi_of), +1, "PSC - CTC")});
+  claims.push_back({s, "PSC: more dilation than CTC", "psi_max (deg) PSC " + text(d1) + ", CTC " + text(d0) + no_ctc, "fig. 14b",
+                    compare(values(psc, psi_of), values(tc, psi_of), +1, "PSC - CTC")});
+  claims.push_back({s, "PSC: the band inclined more than in CTC", "band (deg) PSC " + text(a1) + ", CTC " + text(a0) + no_ctc, "sec. 4",
+                    compare(values(psc, band_of), values(tc, band_of), +1, "PSC - CTC")});
+  const Spread b = spread_of(values(psc, [](const StudyRun& r) { return r.get("mean_b"); }));
+  const bool near = std::isfinite(b.median) && b.median >= 0.2 && b.median <= 0.4;
+  claims.push_back({"seed 004, fig. 15", "PSC: the measured b is about 0.3", "mean b while shearing " + text(b, "%.2f"), "fig. 15",
+                    {near ? "agrees" : "does not agree", "median " + num(b.median, "%.2f") + " against 0.2-0.4 (\"about 0.3\")"}});
+  groups["plane_strain"] = {{"phi_max_deg", to_json(p1)}, {"psi_max_deg", to_json(d1)}, {"band_deg", to_json(a1)}, {"mean_b", to_json(b)}};
+  // b of PSC against strain
+  const MedianCurve bc = median_curve(psc, "b");
+  std::ofstream csv(fig_ / "psc_b.csv");
+  csv << "eps_a,runs,b_median,b_p5,b_p95\n";
+  for (size_t k = 0; k < bc.eps.size(); ++k)
+    csv << bc.eps[k] << ',' << bc.at[k].n << ',' << bc.at[k].median << ',' << bc.at[k].lo << ',' << bc.at[k].hi << '\n';
+  csv.close();
+  plot(fig_, "psc_b",
+       "set xlabel 'eps_a'\nset ylabel 'b in plane strain'\nset yrange [0:1]\n"
+       "plot 'psc_b.csv' every ::1 using 1:3 with lines lw 2 title 'median over seeds', '' every ::1 using 1:4 with lines dt 2 title '5 %', "
+       "'' every ::1 using 1:5 with lines dt 2 title '95 %'",
+       plots_);
+}
+
+void Study::shapes() {
+  const char* s = "seed 004, sec. 4 (figs. 18-20)";
+  const std::string c1 = "lower sphericity, higher angularity: the band steeper";
+  if (missing("shapes", s, c1, "sec. 4")) {
+    missing("shapes", s, "lower sphericity: higher phi_max", "fig. 18");
+    missing("shapes", s, "lower sphericity: more dilation", "fig. 19");
+    missing("shapes", s, "lower sphericity: higher Zm", "fig. 20");
+    return;
+  }
+  const auto& all = runs("shapes");
+  const auto by = group_by(all, [](const StudyRun& r) { return r.sphericity; });
+  std::vector<double> sph;
+  for (const StudyRun& r : all) sph.push_back(r.sphericity);
+  auto per = [&](const std::function<double(const StudyRun&)>& f, const char* fmt) {
+    std::string t;
+    for (const auto& [x, g] : by) t += (t.empty() ? "" : "; ") + text(spread_of(values(g, f)), fmt) + " at " + g.front()->shape + " (SPH " + num(x, "%.2f") + ")";
+    return t;
+  };
+  auto column = [&](const std::function<double(const StudyRun&)>& f) {
+    std::vector<double> v;
+    for (const StudyRun& r : all) v.push_back(f(r));
+    return v;
+  };
+  auto zm = [](const StudyRun& r) { return r.last("Zm"); };
+  claims.push_back({s, c1, "band (deg) " + per(band_of, "%.1f"), "sec. 4", trend(sph, column(band_of), -1, "band angle on sphericity")});
+  claims.push_back({s, "lower sphericity: higher phi_max", "phi_max (deg) " + per(phi_of, "%.1f"), "fig. 18",
+                    trend(sph, column(phi_of), -1, "phi_max on sphericity")});
+  claims.push_back({s, "lower sphericity: more dilation", "psi_max (deg) " + per(psi_of, "%.1f"), "fig. 19",
+                    trend(sph, column(psi_of), -1, "psi_max on sphericity")});
+  claims.push_back({s, "lower sphericity: higher Zm", "Zm at the end " + per(zm, "%.2f"), "fig. 20", trend(sph, column(zm), -1, "Zm on sphericity")});
+  std::ofstream csv(fig_ / "zm_shape.csv");
+  csv << "sphericity,shape,eps_a,runs,zm_median,zm_p5,zm_p95\n";
+  std::string pl;
+  for (const auto& [x, g] : by) {
+    const MedianCurve m = median_curve(g, "Zm");
+    for (size_t k = 0; k < m.eps.size(); ++k)
+      csv << x << ',' << g.front()->shape << ',' << m.eps[k] << ',' << m.at[k].n << ',' << m.at[k].median << ',' << m.at[k].lo << ','
+          << m.at[k].hi << '\n';
+    pl += std::string(pl.empty() ? "" : ", ") + "'zm_shape.csv' every ::1 using 3:($1 == " + num(x, "%.6g") +
+          " ? $5 : 1/0) with lines lw 2 title " + gnuplot_quoted(g.front()->shape);
+  }
+  csv.close();
+  plot(fig_, "zm_shape", "set xlabel 'eps_a'\nset ylabel 'Zm, median over seeds'\nplot " + pl, plots_);
+}
+
+void Study::confinement() {
+  const char* s = "seed 004, sec. 3.4 (figs. 21-22)";
+  if (missing("confinement", s, "higher sigma3: lower phi_max", "figs. 21-22")) {
+    missing("confinement", s, "higher sigma3: less dilation", "fig. 21b");
+    missing("confinement", s, "higher sigma3: a flatter band", "fig. 22");
+    return;
+  }
+  const auto& all = runs("confinement");
+  const auto by = group_by(all, [](const StudyRun& r) { return r.sigma3; });
+  std::vector<double> lp, phi, psi, ang;
+  for (const StudyRun& r : all) lp.push_back(std::log10(r.sigma3)), phi.push_back(phi_of(r)), psi.push_back(psi_of(r)), ang.push_back(r.band_deg);
+  std::ofstream csv(fig_ / "confinement.csv");
+  csv << "sigma3_kPa,runs,phi_max_median_deg,phi_max_p5_deg,phi_max_p95_deg,psi_max_median_deg,psi_max_p5_deg,psi_max_p95_deg,"
+         "band_median_deg,band_p5_deg,band_p95_deg\n";
+  std::string tp, ts, ta;
+  for (const auto& [p, g] : by) {
+    const Spread a = spread_of(values(g, phi_of)), b = spread_of(values(g, psi_of)), c = spread_of(values(g, band_of));
+    csv << p / 1e3 << ',' << g.size() << ',' << a.median << ',' << a.lo << ',' << a.hi << ',' << b.median << ',' << b.lo << ',' << b.hi << ','
+        << c.median << ',' << c.lo << ',' << c.hi << '\n';
+    const std::string at = " at " + num(p / 1e3, "%.0f") + " kPa";
+    tp += (tp.empty() ? "" : "; ") + text(a) + at;
+    ts += (ts.empty() ? "" : "; ") + text(b) + at;
+    ta += (ta.empty() ? "" : "; ") + text(c) + at;
+  }
+  csv.close();
+  claims.push_back({s, "higher sigma3: lower phi_max", "phi_max (deg) " + tp, "figs. 21-22", trend(lp, phi, -1, "phi_max on log10 sigma3")});
+  claims.push_back({s, "higher sigma3: less dilation", "psi_max (deg) " + ts, "fig. 21b", trend(lp, psi, -1, "psi_max on log10 sigma3")});
+  claims.push_back({s, "higher sigma3: a flatter band", "band (deg) " + ta, "fig. 22", trend(lp, ang, -1, "band angle on log10 sigma3")});
+  plot(fig_, "confinement",
+       "set xlabel 'sigma3 (kPa)'\nset logscale x\nset ylabel 'angle (deg)'\n"
+       "plot 'confinement.csv' every ::1 using 1:3:4:5 with yerrorlines title 'phi_max', '' every ::1 using 1:6:7:8 with yerrorlines title 'psi_max', "
+       "'' every ::1 using 1:9:10:11 with yerrorlines title 'band inclination'",
+       plots_);
+}
+
+void Study::inside_outside() {
+  // every detected band of the study
+  std::vector<const StudyRun*> bands;
+  for (const auto& [name, rs] : c_)
+    for (const StudyRun& r : rs)
+      if (r.detected) bands.push_back(&r);
+  const struct {
+    const char* measure;
+    const char* claim;
+    const char* source;
+    const char* published;
+    double lo, hi;  // the published range of the ratio inside / outside (NaN: a sign only)
+    int sign;
+  } rows[] = {
+      {"rotation_rad", "particles rotate more inside the band", "seed 000", "5-17x inside", 5, 17, +1},
+      {"friction_dissipation_J", "more friction dissipation inside the band", "seed 000", "12-96x inside", 12, 96, +1},
+      {"contacts_per_particle", "fewer contacts per particle inside the band", "seeds 000, 002", "0.81-0.97 of outside", 0.81, 0.97, -1},
+      {"local_void_ratio", "a looser packing (higher void ratio) inside the band", "seed 002", "higher inside", NAN, NAN, +1},
+  };
+  for (const auto& row : rows) {
+    std::vector<double> logs, ratios;
+    for (const StudyRun* r : bands) {
+      const double q = r->ratio(row.measure);
+      if (q > 0) logs.push_back(std::log(q)), ratios.push_back(q);
+    }
+    const Spread s = spread_of(ratios), l = spread_of(logs);
+    Verdict v = judge(l.mean, l.n >= 2 ? std::sqrt(l.var / l.n) : NAN, row.sign, "mean log ratio");
+    if (s.n == 0) v = {"not tested", "no detected band in the study"};
+    if (std::isfinite(row.lo) && s.n > 0) {
+      const bool inside = s.median >= row.lo && s.median <= row.hi;
+      v.why += inside ? "; the median lies in the published range" : "; the median lies outside the published range " + std::string(row.published);
+      if (!inside && v.word == "agrees") v.word = "agrees in sign, not in size";
+    }
+    claims.push_back({row.source, row.claim, "inside / outside " + text(s, "%.2f") + " over the detected bands", row.published, v});
+    groups["inside_outside"][row.measure] = to_json(s);
+  }
+}
+
+void Study::constant_volume() {
+  const char* s = "seed 001 (constant-volume plane strain)";
+  const std::string c = "a band at 3.2-3.6 % axial strain, then softening; phi 45.6 deg";
+  if (missing("constant_volume", s, c, "band at 3.2-3.6 %, phi 45.6 deg")) return;
+  Group g;
+  for (const StudyRun& r : runs("constant_volume")) g.push_back(&r);
+  const Spread peak = spread_of(values(g, [](const StudyRun& r) { return 100 * r.get("eps_a_at_peak"); }));
+  const Spread phi = spread_of(values(g, phi_of));
+  const Spread drop = spread_of(values(g, [](const StudyRun& r) { return phi_of(r) - r.phi_end(); }));
+  int det = 0;
+  for (const StudyRun* r : g) det += r->detected;
+  const bool ok = peak.median >= 2 && peak.median <= 6 && drop.median >= 1 && 2 * det > static_cast<int>(g.size());
+  claims.push_back({s, c,
+                    "peak at eps_a " + text(peak, "%.2f") + " %, phi_max " + text(phi) + " deg, softening to the end " + text(drop) +
+                        " deg, bands in " + std::to_string(det) + " of " + std::to_string(g.size()),
+                    "3.2-3.6 %, 45.6 deg",
+                    {ok ? "agrees" : "does not agree", "the bar: a median peak within 2-6 %, a median softening of 1 deg or more and a band in most seeds"}});
+  groups["constant_volume"] = {{"eps_a_peak_pct", to_json(peak)}, {"phi_max_deg", to_json(phi)}, {"softening_deg", to_json(drop)}};
+}
+
+std::string md_cell(std::string s) {
+  for (char& c : s)
+    if (c == '|' || c == '\n') c = ' ';
+  return s;
+}
+
+}  // namespace
+
+int write_seed_study(const std::string& dir_name, const std::string& out_name, const StudyOptions& opt) {
+  const fs::path dir(dir_name);
+  if (!fs::is_directory(dir)) throw ConfigError(dir_name, "is not a folder");
+  std::map<std::string, std::vector<StudyRun>> campaigns;
+  std::vector<std::string> inputs;
+  for (const char* c : kCampaigns) {
+    const fs::path d = dir / c;
+    if (!fs::is_directory(d)) continue;
+    if (!written_by_granlab(d)) throw ConfigError((d).string(), "was not written by granlab: a study campaign is a folder of `granlab run`");
+    inputs.push_back(d.string());
+  }
+  if (inputs.empty())
+    throw ConfigError(dir_name, "holds none of the study's campaign folders (b_sweep, plane_strain, shapes, confinement, constant_volume)");
+  const fs::path out = check_output_folder(out_name, inputs);
+  for (const char* c : kCampaigns) {
+    const fs::path d = dir / c;
+    if (!fs::is_directory(d)) continue;
+    try {
+      campaigns[c] = read_campaign(d, c, opt);
+    } catch (const ConfigError&) {
+      campaigns[c] = {};  // a campaign folder with no complete run yet
+    }
+  }
+
+  const fs::path partial = begin_output(out, "study");
+  fs::create_directories(partial / "figures");
+  Study s(campaigns, partial / "figures", opt.plots);
+  s.b_sweep();
+  s.plane_strain();
+  s.shapes();
+  s.confinement();
+  s.inside_outside();
+  s.constant_volume();
+
+  int judged = 0;
+  Json claims = Json::array();
+  std::ofstream md(partial / "SEED_STUDY.md");
+  md << "# The seed study: the papers' conclusions against granlab\n\n"
+     << "From the campaigns in `" << md_cell(dir_name) << "` (runs per campaign:";
+  for (const auto& [c, runs] : campaigns) md << ' ' << c << ' ' << runs.size() << ',';
+  md << " complete runs only). Every number is a median over packing seeds with [its 5-95 % range] and (the runs); "
+     << "bands are the detected ones (`granlab band` on each run's total rotation). A trend is judged by its t statistic "
+     << "over the seeds' scatter: |t| >= 2 with the paper's sign agrees, |t| >= 2 against it does not agree, "
+     << "otherwise it is not resolved. Figures and their data: `figures/`.\n\n"
+     << "| source | claim | granlab | paper | verdict | why |\n|---|---|---|---|---|---|\n";
+  for (const Claim& c : s.claims) {
+    md << "| " << md_cell(c.source) << " | " << md_cell(c.claim) << " | " << md_cell(c.granlab) << " | " << md_cell(c.published) << " | **"
+       << c.verdict.word << "** | " << md_cell(c.verdict.why) << " |\n";
+    judged += c.verdict.word.rfind("agrees", 0) == 0 || c.verdict.word == "does not agree";
+    claims.push_back({{"source", c.source}, {"claim", c.claim}, {"granlab", c.granlab}, {"paper", c.published},
+                      {"verdict", c.verdict.word}, {"why", c.verdict.why}});
+  }
+  md << "\n## Figures\n\n";
+  for (const auto& e : fs::directory_iterator(partial / "figures"))
+    if (e.path().extension() == ".png") md << "![" << e.path().stem().string() << "](figures/" << e.path().filename().string() << ")\n";
+  md << "\nEach campaign's own page, with every run's rotation maps: `" << md_cell(dir_name) << "/CAMPAIGN/report.html`.\n";
+  md.close();
+  std::ofstream(partial / "study.json") << Json{{"claims", claims}, {"groups", s.groups}}.dump(1) << '\n';
+  commit_output(partial, out);
+  return judged;
+}
+
+}  // namespace granlab

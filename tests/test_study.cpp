@@ -1,0 +1,117 @@
+// The seed study (examples/seed_study/): its campaigns read, one short run of each
+// completes, and `granlab study` judges the papers' conclusions from them.
+#include "analysis/failure_criteria.hpp"
+#include "app/campaign.hpp"
+#include "app/config/json_reader.hpp"
+#include "cli.hpp"
+#include "csv_table.hpp"
+#include "lab_fixtures.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+using namespace granlab;
+using granlab::test::granlab_cli;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSource = GRANLAB_SOURCE_DIR;
+
+// The campaign of `file` in short: 150 grains, sheared to 0.5 %, the sweep given.
+Json shortened(const fs::path& file, const Json& sweep) {
+  Json c = read_json_file(file.string());
+  c["specimen"]["particles"] = 150;
+  c["stages"].back()["axial_strain"] = 0.005;
+  c["output"] = {{"record_every", 50}, {"frames", 2}};
+  c["sweep"] = sweep;
+  // 150 grains make a slab one or two grains across X2, loose by its walls: its e0 target
+  // (a prepare stage's) moves to what such a box reaches (e 0.77-1.05 over the shapes)
+  if (c["stages"][0]["type"] == "prepare") c["stages"][0]["void_ratio"] = 0.98, c["stages"][0]["tolerance"] = 0.03;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("the seed study's campaigns read, one short run of each completes, and granlab study judges them", "[study][slow]") {
+  // the campaigns as committed: every run valid
+  const struct {
+    const char* file;
+    const char* folder;
+    size_t runs;
+  } campaigns[] = {{"examples/localising_slab_seeds.json", "plane_strain", 8},
+                   {"examples/seed_study/b_sweep.json", "b_sweep", 40},
+                   {"examples/seed_study/shapes.json", "shapes", 24},
+                   {"examples/seed_study/confinement.json", "confinement", 24}};
+  for (const auto& c : campaigns) {
+    INFO(c.file);
+    CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
+  }
+
+  const fs::path root = test::scratch("study", "short");
+  const fs::path dir = root / "study";
+  fs::create_directories(dir);
+  const Json sweeps[] = {Json{{"/specimen/seed", {1, 2}}},
+                         Json{{"/specimen/seed", {1, 2}}, {"/stages/2/b", {0.0, 1.0}}},
+                         Json{{"/specimen/seed", {1}}, {"/specimen/mix/0/template", {"P1", "P3"}}},
+                         Json{{"/specimen/seed", {1}}, {"/stages/1/stress", {1e5, 1e6}}}};
+  for (size_t k = 0; k < 4; ++k) {
+    const fs::path file = root / (std::string(campaigns[k].folder) + ".json");
+    std::ofstream(file) << shortened(kSource / campaigns[k].file, sweeps[k]).dump(1);
+    const auto r = granlab_cli({"run", "-q", file.string(), "-o", (dir / campaigns[k].folder).string()}, root);
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+  }
+
+  const auto r = granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  CHECK(fs::exists(dir / "study" / "SEED_STUDY.md"));
+  CHECK(fs::exists(dir / "b_sweep" / "report.md"));  // each campaign's page, with its runs' bands
+  CHECK(fs::exists(dir / "b_sweep" / "seed=1_b=0.0" / "band" / "band.json"));
+  const Json study = read_json_file((dir / "study" / "study.json").string());
+  const std::set<std::string> words = {"agrees", "agrees in sign, not in size", "does not agree", "not resolved", "not tested", "not run"};
+  REQUIRE(study["claims"].size() == 21);
+  int not_run = 0;
+  for (const Json& c : study["claims"]) {
+    INFO(c.dump());
+    CHECK(words.count(c["verdict"].get<std::string>()) == 1);
+    CHECK_FALSE(c["why"].get<std::string>().empty());
+    not_run += c["verdict"] == "not run";
+  }
+  CHECK(not_run == 1);  // seed 001's constant-volume campaign, the only one not run
+  // two seeds at b = 0 and 1: the rise to an interior peak cannot be tested, and says why
+  CHECK(study["claims"][0]["verdict"] == "not tested");
+  // phi(b) with the criteria calibrated at granlab's own b = 0
+  const auto t = test::CsvTable::read((dir / "study" / "figures" / "phi_b.csv").string());
+  REQUIRE(t.rows.size() == 2);
+  const double phi0 = t.number(0, "phi_max_median_deg");
+  CHECK(t.number(0, "b") == 0);
+  CHECK(t.number(0, "runs") == 2);
+  CHECK(t.number(0, "lade_duncan_deg") == Approx(phi0).margin(1e-9));
+  CHECK(t.number(1, "lade_duncan_deg") == Approx(criterion_phi_deg(FailureCriterion::lade_duncan, phi0, 1)).epsilon(1e-5));
+  CHECK(t.number(1, "matsuoka_nakai_deg") == Approx(phi0).margin(1e-4));  // Matsuoka-Nakai: phi(1) = phi(0)
+  for (const char* f : {"band_angle_b.csv", "curves_b.csv", "psc_b.csv", "zm_shape.csv", "confinement.csv"})
+    CHECK(fs::exists(dir / "study" / "figures" / f));
+
+  // again: the study granlab wrote is replaced
+  CHECK(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
+  // bad input: exit 2, naming the folder
+  const fs::path empty = root / "empty";
+  fs::create_directories(empty);
+  const auto e = granlab_cli({"study", empty.string(), "-o", (root / "s2").string()}, root);
+  CHECK(e.status == 2);
+  CHECK(e.err.find("none of the study's campaign folders") != std::string::npos);
+  const fs::path foreign = root / "foreign";
+  fs::create_directories(foreign / "b_sweep");
+  std::ofstream(foreign / "b_sweep" / "notes.txt") << "a user's notes\n";
+  const auto f = granlab_cli({"study", foreign.string(), "-o", (root / "s3").string()}, root);
+  CHECK(f.status == 2);
+  CHECK(f.err.find("not written by granlab") != std::string::npos);
+  CHECK(fs::exists(foreign / "b_sweep" / "notes.txt"));
+  CHECK_FALSE(fs::exists(root / "s3"));
+}
