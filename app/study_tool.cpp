@@ -196,6 +196,52 @@ struct Claim {
   Verdict verdict;
 };
 
+// The conclusions the study tests, in the order of SEED_STUDY.md: the campaign that tests
+// each ("" for every campaign's bands), the paper and the claim as it states it.
+struct ClaimText {
+  const char* id;
+  const char* campaign;
+  const char* source;
+  const char* claim;
+  const char* paper;
+};
+
+const ClaimText kClaims[] = {
+    {"phi_b", "b_sweep", "seed 004, sec. 4 (fig. 9)", "phi_max rises from b = 0 to about b = 0.5, then falls toward b = 1",
+     "a rise to b about 0.5, then a fall (fig. 9; Ochiai & Lade 1983)"},
+    {"psi_b", "b_sweep", "seed 004, sec. 4 (fig. 8b)", "dilation grows with b", "fig. 8b"},
+    {"band_b", "b_sweep", "seed 004, sec. 4 (fig. 13)", "the band's inclination grows with b (b = 0.5 slightly below 0.25)",
+     "fig. 13; Lade & Wang 2001"},
+    {"pattern", "b_sweep", "seed 004, sec. 4 (figs. 10-11)", "3D band: pyramid at b = 0, prism at every other b and in plane strain",
+     "figs. 10-11"},
+    {"lade_duncan", "b_sweep", "issue 18's goal", "phi(b) within 3 deg RMS of Lade-Duncan, peak at 0.25 <= b <= 0.75, phi(1) below it",
+     "Lade & Duncan 1975, Matsuoka & Nakai 1974"},
+    {"psc_phi", "plane_strain", "seed 004, sec. 4 (figs. 14-15)", "plane strain (PSC): higher phi_max than triaxial compression (CTC)",
+     "figs. 14-15"},
+    {"psc_psi", "plane_strain", "seed 004, sec. 4 (figs. 14-15)", "PSC: more dilation than CTC", "fig. 14b"},
+    {"psc_band", "plane_strain", "seed 004, sec. 4", "PSC: the band inclined more than in CTC", "sec. 4"},
+    {"psc_b", "plane_strain", "seed 004, fig. 15", "PSC: the measured b is about 0.3", "fig. 15"},
+    {"shape_band", "shapes", "seed 004, sec. 4", "lower sphericity, higher angularity: the band steeper", "sec. 4"},
+    {"shape_phi", "shapes", "seed 004, fig. 18", "lower sphericity: higher phi_max", "fig. 18"},
+    {"shape_psi", "shapes", "seed 004, fig. 19", "lower sphericity: more dilation", "fig. 19"},
+    {"shape_zm", "shapes", "seed 004, fig. 20", "lower sphericity: higher Zm", "fig. 20"},
+    {"p_phi", "confinement", "seed 004, sec. 3.4 (fig. 21)", "higher sigma3: lower phi_max", "fig. 21"},
+    {"p_psi", "confinement", "seed 004, sec. 3.4 (fig. 21b)", "higher sigma3: less dilation", "fig. 21b"},
+    {"p_band", "confinement", "seed 004, sec. 3.4 (fig. 22)", "higher sigma3: a flatter band", "fig. 22"},
+    {"io_rotation", "", "seed 000", "particles rotate more inside the band", "5-17x inside"},
+    {"io_dissipation", "", "seed 000", "more friction dissipation inside the band", "12-96x inside"},
+    {"io_contacts", "", "seeds 000, 002", "fewer contacts per particle inside the band", "0.81-0.97 of outside"},
+    {"io_void", "", "seed 002", "a looser packing (higher void ratio) inside the band", "higher inside"},
+    {"cv", "constant_volume", "seed 001 (constant-volume plane strain)",
+     "a band at 3.2-3.6 % axial strain, then softening; phi 45.6 deg", "band at 3.2-3.6 %, phi 45.6 deg"},
+};
+
+const ClaimText& claim_text(const std::string& id) {
+  for (const ClaimText& c : kClaims)
+    if (id == c.id) return c;
+  throw std::logic_error("granlab study: no claim " + id);
+}
+
 void plot(const fs::path& dir, const std::string& name, const std::string& body, bool on) {
   const fs::path gp = dir / (name + ".gp");
   std::ofstream(gp) << "set terminal pngcairo size 900,600 noenhanced\nset output '" << name << ".png'\n"
@@ -226,10 +272,16 @@ class Study {
     const auto it = c_.find(campaign);
     return it == c_.end() ? none : it->second;
   }
-  bool missing(const char* campaign, const std::string& source, const std::string& claim, const std::string& published) {
+  // Marks every claim of `campaign` not run when it has no complete run.
+  bool missing(const char* campaign) {
     if (!runs(campaign).empty()) return false;
-    claims.push_back({source, claim, "-", published, {"not run", std::string("no complete run in ") + campaign + "/"}});
+    for (const ClaimText& c : kClaims)
+      if (std::string(c.campaign) == campaign) add(c.id, "-", {"not run", std::string("no complete run in ") + campaign + "/"});
     return true;
+  }
+  void add(const std::string& id, const std::string& granlab, const Verdict& v) {
+    const ClaimText& t = claim_text(id);
+    claims.push_back({t.source, t.claim, granlab, t.paper, v});
   }
   Group ctc() const {
     Group g;
@@ -244,15 +296,7 @@ class Study {
 };
 
 void Study::b_sweep() {
-  const char* s004 = "seed 004, sec. 4 (fig. 9)";
-  const std::string claim1 = "phi_max rises from b = 0 to about b = 0.5, then falls toward b = 1";
-  if (missing("b_sweep", s004, claim1, "Ochiai & Lade 1983; fig. 9")) {
-    missing("b_sweep", "seed 004, sec. 4 (fig. 8b)", "dilation grows with b", "fig. 8b");
-    missing("b_sweep", "seed 004, sec. 4 (fig. 13)", "the band's inclination grows with b (b = 0.5 slightly below 0.25)", "fig. 13");
-    missing("b_sweep", "seed 004, sec. 4 (figs. 10-11)", "3D band: pyramid at b = 0, prism at every other b and in plane strain", "figs. 10-11");
-    missing("b_sweep", "issue 18's goal", "phi(b) within 3 deg RMS of Lade-Duncan, peak at 0.25 <= b <= 0.75, phi(1) below it", "Lade & Duncan 1975");
-    return;
-  }
+  if (missing("b_sweep")) return;
   const auto& all = runs("b_sweep");
   const auto by_b = group_by(all, [](const StudyRun& r) { return r.b_target; });
   std::map<double, Spread> phi, psi, angle;
@@ -281,12 +325,11 @@ void Study::b_sweep() {
               compare(values(by_b.at(peak_b), phi_of), values(by_b.at(1), phi_of), +1, "excess over b = 1"));
     v1.why = "largest median at b " + num(top_b, "%.2g") + "; " + v1.why;
   }
-  claims.push_back({s004, claim1, "phi_max (deg) " + phis, "rise to b about 0.5, then a fall (fig. 9)", v1});
+  add("phi_b", "phi_max (deg) " + phis, v1);
 
   std::vector<double> bs, ps, as;
   for (const StudyRun& r : all) bs.push_back(r.b_target), ps.push_back(psi_of(r)), as.push_back(r.band_deg);
-  claims.push_back({"seed 004, sec. 4 (fig. 8b)", "dilation grows with b", "psi_max (deg) " + psis, "fig. 8b",
-                    trend(bs, ps, +1, "psi_max on b")});
+  add("psi_b", "psi_max (deg) " + psis, trend(bs, ps, +1, "psi_max on b"));
   std::string detected;
   for (const auto& [b, g] : by_b) {
     int n = 0;
@@ -297,8 +340,7 @@ void Study::b_sweep() {
   v3.why += "; bands detected per b: " + detected;
   if (by_b.count(0.25) && by_b.count(0.5))
     v3.why += "; b 0.5 - b 0.25: " + num(angle[0.5].median - angle[0.25].median, "%+.1f") + " deg";
-  claims.push_back({"seed 004, sec. 4 (fig. 13)", "the band's inclination grows with b (b = 0.5 slightly below 0.25)",
-                    "band angle (deg, detected bands) " + angles, "fig. 13; Lade & Wang 2001", v3});
+  add("band_b", "band angle (deg, detected bands) " + angles, v3);
 
   // the 3D pattern: pyramid at b = 0, prism elsewhere
   int pyr0 = 0, n0 = 0, prism = 0, n1 = 0;
@@ -316,8 +358,7 @@ void Study::b_sweep() {
                                                 " detected bands at b = 0, prism in " + std::to_string(prism) + " of " +
                                                 std::to_string(n1) + " at b > 0 and in plane strain (a majority of each is the bar)"};
   }
-  claims.push_back({"seed 004, sec. 4 (figs. 10-11)", "3D band: pyramid at b = 0, prism at every other b and in plane strain",
-                    v4.word == "not tested" ? "-" : v4.why, "figs. 10-11", v4});
+  add("pattern", v4.word == "not tested" ? "-" : v4.why, v4);
 
   // phi(b) against the criteria, calibrated at granlab's own b = 0
   std::ofstream csv(fig_ / "phi_b.csv");
@@ -347,8 +388,7 @@ void Study::b_sweep() {
                                                " against Matsuoka-Nakai) over the b > 0 medians; largest median at b " +
                                                num(top_b, "%.2g") + "; phi(1) " + num(phi[1].median) + " against the largest " + num(top)};
   }
-  claims.push_back({"issue 18's goal", "phi(b) within 3 deg RMS of Lade-Duncan, peak at 0.25 <= b <= 0.75, phi(1) below it",
-                    "LD RMS " + num(ld_rms) + " deg, MN RMS " + num(mn_rms) + " deg", "Lade & Duncan 1975, Matsuoka & Nakai 1974", v5});
+  add("lade_duncan", "LD RMS " + num(ld_rms) + " deg, MN RMS " + num(mn_rms) + " deg", v5);
   plot(fig_, "phi_b",
        "set xlabel 'b = (s2 - s3)/(s1 - s3)'\nset ylabel 'phi_max (deg)'\nset xrange [-0.05:1.05]\n"
        "plot 'phi_b.csv' every ::1 using 1:3:4:5 with yerrorbars pt 7 title 'granlab, median and 5-95 % over seeds'" +
@@ -393,13 +433,7 @@ void Study::b_sweep() {
 }
 
 void Study::plane_strain() {
-  const char* s = "seed 004, sec. 4 (figs. 14-15)";
-  if (missing("plane_strain", s, "plane strain (PSC): higher phi_max than triaxial compression (CTC)", "figs. 14-15")) {
-    missing("plane_strain", s, "PSC: more dilation than CTC", "fig. 14b");
-    missing("plane_strain", s, "PSC: the band inclined more than in CTC", "sec. 4");
-    missing("plane_strain", "seed 004, fig. 15", "PSC: the measured b is about 0.3", "fig. 15");
-    return;
-  }
+  if (missing("plane_strain")) return;
   Group psc;
   for (const StudyRun& r : runs("plane_strain")) psc.push_back(&r);
   const Group tc = ctc();
@@ -407,17 +441,13 @@ void Study::plane_strain() {
   const Spread d1 = spread_of(values(psc, psi_of)), d0 = spread_of(values(tc, psi_of));
   const Spread a1 = spread_of(values(psc, band_of)), a0 = spread_of(values(tc, band_of));
   const std::string no_ctc = tc.empty() ? " (no b = 0 run in b_sweep/ yet)" : "";
-  claims.push_back({s, "plane strain (PSC): higher phi_max than triaxial compression (CTC)",
-                    "phi_max (deg) PSC " + text(p1) + ", CTC " + text(p0) + no_ctc, "figs. 14-15",
-                    compare(values(psc, phi_of), values(tc, phi_of), +1, "PSC - CTC")});
-  claims.push_back({s, "PSC: more dilation than CTC", "psi_max (deg) PSC " + text(d1) + ", CTC " + text(d0) + no_ctc, "fig. 14b",
-                    compare(values(psc, psi_of), values(tc, psi_of), +1, "PSC - CTC")});
-  claims.push_back({s, "PSC: the band inclined more than in CTC", "band (deg) PSC " + text(a1) + ", CTC " + text(a0) + no_ctc, "sec. 4",
-                    compare(values(psc, band_of), values(tc, band_of), +1, "PSC - CTC")});
+  add("psc_phi", "phi_max (deg) PSC " + text(p1) + ", CTC " + text(p0) + no_ctc, compare(values(psc, phi_of), values(tc, phi_of), +1, "PSC - CTC"));
+  add("psc_psi", "psi_max (deg) PSC " + text(d1) + ", CTC " + text(d0) + no_ctc, compare(values(psc, psi_of), values(tc, psi_of), +1, "PSC - CTC"));
+  add("psc_band", "band (deg) PSC " + text(a1) + ", CTC " + text(a0) + no_ctc, compare(values(psc, band_of), values(tc, band_of), +1, "PSC - CTC"));
   const Spread b = spread_of(values(psc, [](const StudyRun& r) { return r.get("mean_b"); }));
   const bool near = std::isfinite(b.median) && b.median >= 0.2 && b.median <= 0.4;
-  claims.push_back({"seed 004, fig. 15", "PSC: the measured b is about 0.3", "mean b while shearing " + text(b, "%.2f"), "fig. 15",
-                    {near ? "agrees" : "does not agree", "median " + num(b.median, "%.2f") + " against 0.2-0.4 (\"about 0.3\")"}});
+  add("psc_b", "mean b while shearing " + text(b, "%.2f"),
+      {near ? "agrees" : "does not agree", "median " + num(b.median, "%.2f") + " against 0.2-0.4 (\"about 0.3\")"});
   groups["plane_strain"] = {{"phi_max_deg", to_json(p1)}, {"psi_max_deg", to_json(d1)}, {"band_deg", to_json(a1)}, {"mean_b", to_json(b)}};
   // b of PSC against strain
   const MedianCurve bc = median_curve(psc, "b");
@@ -434,14 +464,7 @@ void Study::plane_strain() {
 }
 
 void Study::shapes() {
-  const char* s = "seed 004, sec. 4 (figs. 18-20)";
-  const std::string c1 = "lower sphericity, higher angularity: the band steeper";
-  if (missing("shapes", s, c1, "sec. 4")) {
-    missing("shapes", s, "lower sphericity: higher phi_max", "fig. 18");
-    missing("shapes", s, "lower sphericity: more dilation", "fig. 19");
-    missing("shapes", s, "lower sphericity: higher Zm", "fig. 20");
-    return;
-  }
+  if (missing("shapes")) return;
   const auto& all = runs("shapes");
   const auto by = group_by(all, [](const StudyRun& r) { return r.sphericity; });
   std::vector<double> sph;
@@ -457,12 +480,10 @@ void Study::shapes() {
     return v;
   };
   auto zm = [](const StudyRun& r) { return r.last("Zm"); };
-  claims.push_back({s, c1, "band (deg) " + per(band_of, "%.1f"), "sec. 4", trend(sph, column(band_of), -1, "band angle on sphericity")});
-  claims.push_back({s, "lower sphericity: higher phi_max", "phi_max (deg) " + per(phi_of, "%.1f"), "fig. 18",
-                    trend(sph, column(phi_of), -1, "phi_max on sphericity")});
-  claims.push_back({s, "lower sphericity: more dilation", "psi_max (deg) " + per(psi_of, "%.1f"), "fig. 19",
-                    trend(sph, column(psi_of), -1, "psi_max on sphericity")});
-  claims.push_back({s, "lower sphericity: higher Zm", "Zm at the end " + per(zm, "%.2f"), "fig. 20", trend(sph, column(zm), -1, "Zm on sphericity")});
+  add("shape_band", "band (deg) " + per(band_of, "%.1f"), trend(sph, column(band_of), -1, "band angle on sphericity"));
+  add("shape_phi", "phi_max (deg) " + per(phi_of, "%.1f"), trend(sph, column(phi_of), -1, "phi_max on sphericity"));
+  add("shape_psi", "psi_max (deg) " + per(psi_of, "%.1f"), trend(sph, column(psi_of), -1, "psi_max on sphericity"));
+  add("shape_zm", "Zm at the end " + per(zm, "%.2f"), trend(sph, column(zm), -1, "Zm on sphericity"));
   std::ofstream csv(fig_ / "zm_shape.csv");
   csv << "sphericity,shape,eps_a,runs,zm_median,zm_p5,zm_p95\n";
   std::string pl;
@@ -479,12 +500,7 @@ void Study::shapes() {
 }
 
 void Study::confinement() {
-  const char* s = "seed 004, sec. 3.4 (figs. 21-22)";
-  if (missing("confinement", s, "higher sigma3: lower phi_max", "figs. 21-22")) {
-    missing("confinement", s, "higher sigma3: less dilation", "fig. 21b");
-    missing("confinement", s, "higher sigma3: a flatter band", "fig. 22");
-    return;
-  }
+  if (missing("confinement")) return;
   const auto& all = runs("confinement");
   const auto by = group_by(all, [](const StudyRun& r) { return r.sigma3; });
   std::vector<double> lp, phi, psi, ang;
@@ -503,9 +519,9 @@ void Study::confinement() {
     ta += (ta.empty() ? "" : "; ") + text(c) + at;
   }
   csv.close();
-  claims.push_back({s, "higher sigma3: lower phi_max", "phi_max (deg) " + tp, "figs. 21-22", trend(lp, phi, -1, "phi_max on log10 sigma3")});
-  claims.push_back({s, "higher sigma3: less dilation", "psi_max (deg) " + ts, "fig. 21b", trend(lp, psi, -1, "psi_max on log10 sigma3")});
-  claims.push_back({s, "higher sigma3: a flatter band", "band (deg) " + ta, "fig. 22", trend(lp, ang, -1, "band angle on log10 sigma3")});
+  add("p_phi", "phi_max (deg) " + tp, trend(lp, phi, -1, "phi_max on log10 sigma3"));
+  add("p_psi", "psi_max (deg) " + ts, trend(lp, psi, -1, "psi_max on log10 sigma3"));
+  add("p_band", "band (deg) " + ta, trend(lp, ang, -1, "band angle on log10 sigma3"));
   plot(fig_, "confinement",
        "set xlabel 'sigma3 (kPa)'\nset logscale x\nset ylabel 'angle (deg)'\n"
        "plot 'confinement.csv' every ::1 using 1:3:4:5 with yerrorlines title 'phi_max', '' every ::1 using 1:6:7:8 with yerrorlines title 'psi_max', "
@@ -520,17 +536,15 @@ void Study::inside_outside() {
     for (const StudyRun& r : rs)
       if (r.detected) bands.push_back(&r);
   const struct {
-    const char* measure;
-    const char* claim;
-    const char* source;
-    const char* published;
-    double lo, hi;  // the published range of the ratio inside / outside (NaN: a sign only)
+    const char* id;
+    const char* measure;  // band.json's inside_outside entry
+    double lo, hi;        // the published range of the ratio inside / outside (NaN: a sign only)
     int sign;
   } rows[] = {
-      {"rotation_rad", "particles rotate more inside the band", "seed 000", "5-17x inside", 5, 17, +1},
-      {"friction_dissipation_J", "more friction dissipation inside the band", "seed 000", "12-96x inside", 12, 96, +1},
-      {"contacts_per_particle", "fewer contacts per particle inside the band", "seeds 000, 002", "0.81-0.97 of outside", 0.81, 0.97, -1},
-      {"local_void_ratio", "a looser packing (higher void ratio) inside the band", "seed 002", "higher inside", NAN, NAN, +1},
+      {"io_rotation", "rotation_rad", 5, 17, +1},
+      {"io_dissipation", "friction_dissipation_J", 12, 96, +1},
+      {"io_contacts", "contacts_per_particle", 0.81, 0.97, -1},
+      {"io_void", "local_void_ratio", NAN, NAN, +1},
   };
   for (const auto& row : rows) {
     std::vector<double> logs, ratios;
@@ -543,18 +557,16 @@ void Study::inside_outside() {
     if (s.n == 0) v = {"not tested", "no detected band in the study"};
     if (std::isfinite(row.lo) && s.n > 0) {
       const bool inside = s.median >= row.lo && s.median <= row.hi;
-      v.why += inside ? "; the median lies in the published range" : "; the median lies outside the published range " + std::string(row.published);
+      v.why += inside ? "; the median lies in the published range" : "; the median lies outside the published range " + std::string(claim_text(row.id).paper);
       if (!inside && v.word == "agrees") v.word = "agrees in sign, not in size";
     }
-    claims.push_back({row.source, row.claim, "inside / outside " + text(s, "%.2f") + " over the detected bands", row.published, v});
+    add(row.id, "inside / outside " + text(s, "%.2f") + " over the detected bands", v);
     groups["inside_outside"][row.measure] = to_json(s);
   }
 }
 
 void Study::constant_volume() {
-  const char* s = "seed 001 (constant-volume plane strain)";
-  const std::string c = "a band at 3.2-3.6 % axial strain, then softening; phi 45.6 deg";
-  if (missing("constant_volume", s, c, "band at 3.2-3.6 %, phi 45.6 deg")) return;
+  if (missing("constant_volume")) return;
   Group g;
   for (const StudyRun& r : runs("constant_volume")) g.push_back(&r);
   const Spread peak = spread_of(values(g, [](const StudyRun& r) { return 100 * r.get("eps_a_at_peak"); }));
@@ -563,11 +575,10 @@ void Study::constant_volume() {
   int det = 0;
   for (const StudyRun* r : g) det += r->detected;
   const bool ok = peak.median >= 2 && peak.median <= 6 && drop.median >= 1 && 2 * det > static_cast<int>(g.size());
-  claims.push_back({s, c,
-                    "peak at eps_a " + text(peak, "%.2f") + " %, phi_max " + text(phi) + " deg, softening to the end " + text(drop) +
-                        " deg, bands in " + std::to_string(det) + " of " + std::to_string(g.size()),
-                    "3.2-3.6 %, 45.6 deg",
-                    {ok ? "agrees" : "does not agree", "the bar: a median peak within 2-6 %, a median softening of 1 deg or more and a band in most seeds"}});
+  add("cv",
+      "peak at eps_a " + text(peak, "%.2f") + " %, phi_max " + text(phi) + " deg, softening to the end " + text(drop) +
+          " deg, bands in " + std::to_string(det) + " of " + std::to_string(g.size()),
+      {ok ? "agrees" : "does not agree", "the bar: a median peak within 2-6 %, a median softening of 1 deg or more and a band in most seeds"});
   groups["constant_volume"] = {{"eps_a_peak_pct", to_json(peak)}, {"phi_max_deg", to_json(phi)}, {"softening_deg", to_json(drop)}};
 }
 

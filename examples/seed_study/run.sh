@@ -6,7 +6,7 @@
 # before any has its last), each campaign resumable and skipping complete runs:
 #   plane_strain/  examples/localising_slab_seeds.json       plane strain, seeds 1-8
 #   b_sweep/       examples/seed_study/b_sweep.json          b = 0, 0.25, 0.5, 0.75, 1
-#   shapes/        examples/seed_study/shapes.json           P1 / P2 / P3 at e0 0.72, b = 0.5
+#   shapes/        examples/seed_study/shapes.json           P1 / P2 / P3 at e0 0.78, b = 0.5
 #   confinement/   examples/seed_study/confinement.json      sigma3 100 / 500 / 1000 kPa, Hertz-Mindlin
 # and after every seed `granlab study OUT -o OUT/study`, which writes
 # OUT/study/SEED_STUDY.md (the papers' conclusions against granlab, point by point),
