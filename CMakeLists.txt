@@ -54,7 +54,8 @@ target_include_directories(granlab_clumps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(granlab_clumps PUBLIC Eigen3::Eigen)
 
 add_library(granlab_engine STATIC engine/material.cpp engine/contact_law.cpp engine/world.cpp engine/neighbours.cpp
-                                   engine/contacts.cpp engine/integrate.cpp engine/energy.cpp engine/world_state.cpp)
+                                   engine/contacts.cpp engine/integrate.cpp engine/energy.cpp engine/world_state.cpp
+                                   engine/thread_clock.cpp)
 target_link_libraries(granlab_engine PUBLIC granlab_clumps OpenMP::OpenMP_CXX)
 
 add_library(granlab_analysis STATIC analysis/csv_output.cpp analysis/wall_stress.cpp analysis/micro_measures.cpp analysis/macro.cpp analysis/hdf5_output.cpp

@@ -20,8 +20,12 @@
 //   sub_sphere_steps_per_s ns_per_sub_step world_bytes_per_sub peak_rss_mb speedup
 // `contacts` counts touching sub-sphere pairs and sub-sphere/wall pairs at the end;
 // `world_bytes_per_sub` is World::memory_bytes() (contacts and neighbour index included)
-// per sub-sphere; peak_rss_mb is the whole process; speedup is against 1 thread.
+// per sub-sphere; peak_rss_mb is the whole process; speedup is against 1 thread;
+// master_in_loops is the share of the wall time the master thread works in the parallel
+// loops (the rest: the step's serial parts, the servo, the records), worker_idle the share
+// the other threads do not work (engine/thread_clock.hpp), both of the last repetition.
 #include "bench_common.hpp"
+#include "engine/thread_clock.hpp"
 
 #include <omp.h>
 
@@ -56,13 +60,21 @@ void time_case(const std::string& name, const Specimen& prepared, long steps, in
     std::vector<double> times;
     size_t contacts = 0;
     World::Timers phases;
+    std::vector<double> busy;
+    std::vector<double> busy_per_loop[thread_clock::kLoops];
     for (int rep = 0; rep < reps; ++rep) {
       Specimen sp = prepared.copy();
       sp.world->step();  // outside the timing: the thread pool starts
       sp.world->timers = {};
+      // the last repetition also clocks each thread's work in the parallel loops
+      // (engine/thread_clock.hpp; two clock reads per thread and loop)
+      thread_clock::enable(rep == reps - 1);
       const auto t0 = std::chrono::steady_clock::now();
       run(sp);
       times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      busy = thread_clock::busy_seconds();
+      for (int l = 0; l < thread_clock::kLoops; ++l) busy_per_loop[l] = thread_clock::busy_seconds(static_cast<thread_clock::Loop>(l));
+      thread_clock::enable(false);
       contacts = touching(*sp.world);
       phases = sp.world->timers;
     }
@@ -70,15 +82,28 @@ void time_case(const std::string& name, const Specimen& prepared, long steps, in
     const double t = times[times.size() / 2];
     if (threads == 1) base = t;
     const World& w = *prepared.world;
+    const double last = times.back() > 0 ? times.back() : 1;
     std::fprintf(stderr, "  %s threads=%d phases (s, last repetition): neighbours %.3f forces %.3f bodies %.3f other %.3f\n",
                  name.c_str(), threads, phases.neighbours, phases.forces, phases.bodies,
-                 times.back() - phases.neighbours - phases.forces - phases.bodies);
+                 last - phases.neighbours - phases.forces - phases.bodies);
+    // idle share of the worker threads (all but the master) over the last repetition's
+    // wall time: waiting at the loops' barriers and spinning through the serial parts
+    for (int l = 0; l < thread_clock::kLoops; ++l) {
+      std::fprintf(stderr, "  %s threads=%d loop %s: busy per thread (s)", name.c_str(), threads,
+                   thread_clock::loop_name(static_cast<thread_clock::Loop>(l)));
+      for (int k = 0; k < threads && k < static_cast<int>(busy_per_loop[l].size()); ++k) std::fprintf(stderr, " %.3f", busy_per_loop[l][k]);
+      std::fputc('\n', stderr);
+    }
+    double worker_busy = 0;
+    for (int k = 1; k < threads && k < static_cast<int>(busy.size()); ++k) worker_busy += busy[k];
+    const double master_loops = busy.empty() ? 0 : busy[0] / last;
+    const double worker_idle = threads > 1 ? 1 - worker_busy / ((threads - 1) * last) : 0;
     std::printf("case=%s threads=%d bodies=%d sub_spheres=%d contacts=%zu steps=%ld seconds=%.4f steps_per_s=%.1f "
                 "sub_sphere_steps_per_s=%.3e ns_per_sub_step=%.1f world_bytes_per_sub=%.0f peak_rss_mb=%.1f "
-                "speedup=%.2f\n",
+                "speedup=%.2f master_in_loops=%.3f worker_idle=%.3f\n",
                 name.c_str(), threads, w.body_count(), w.sub_count(), contacts, steps, t, steps / t,
                 steps * double(w.sub_count()) / t, 1e9 * t / (steps * double(w.sub_count())),
-                double(w.memory_bytes()) / w.sub_count(), peak_rss_mb(), base / t);
+                double(w.memory_bytes()) / w.sub_count(), peak_rss_mb(), base / t, master_loops, worker_idle);
     std::fflush(stdout);
   }
 }

@@ -4,6 +4,11 @@
 #include "world.hpp"
 
 #include "parallel.hpp"
+#include "thread_clock.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -67,6 +72,28 @@ struct WallSum {
 // touching ones go through the contact law two at a time (contact_force_lanes).
 constexpr size_t kPairChunk = 512;
 
+// The estimated cost of the work per item, in units of a candidate pair that does not
+// touch (the distance test alone); measured on bench_cases a and b, where the two halves
+// of the body index differed by 29 % in contact entries and 54 % in touching ones.
+constexpr double kTouchingPairCost = 9;   // the contact law and its records   // the contact law and its records
+constexpr double kBodyCost = 30;          // a body's integration          // a body's integration          // a body's integration          // a body's integration
+constexpr double kTouchingEntryCost = 3;  // a touching contact's load in the gather  // a touching contact's load in the gather  // a touching contact's load in the gather  // a touching contact's load in the gather
+
+void World::set_balances() {
+  const size_t np = pairs.size();
+  std::vector<double> cost((np + kPairChunk - 1) / kPairChunk, 0.0);
+  for (size_t k = 0; k < np; ++k) cost[k / kPairChunk] += 1 + kTouchingPairCost * pairs[k].touching;
+  pair_balance_.set(cost);
+  const size_t n = static_cast<size_t>(body_count());
+  cost.assign((n + kReductionBlock - 1) / kReductionBlock, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    const double entries = (body_contact_start_[i + 1] - body_contact_start_[i]) + (body_wall_start_[i + 1] - body_wall_start_[i]);
+    const double touching = i < contact_count.size() ? contact_count[i] : 0;
+    cost[i / kReductionBlock] += kBodyCost + entries + kTouchingEntryCost * touching;
+  }
+  body_balance_.set(cost);
+}
+
 void World::compute_contact_forces() {
   const double dt = settings.dt;
   const size_t np = pairs.size();
@@ -74,73 +101,84 @@ void World::compute_contact_forces() {
   uint8_t* const touched = pair_touching_.data();
   const size_t chunks = (np + kPairChunk - 1) / kPairChunk;
   double worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-  for (size_t chunk = 0; chunk < chunks; ++chunk) {
-    // L touching pairs k[l], their centre-to-centre vectors and squared distances: the
-    // geometry, the law and the records, each step lane by lane
-    auto touch_lanes = [&]<int L>(const size_t (&k)[L], const Vec3 (&d)[L], const double (&dist2)[L]) {
-      ContactGeometry g[L];
-      const ContactParams* params[L];
-      const ContactGeometry* geom[L];
-      Vec3* springs[L];
-      ContactOutput out[L];
-      for (int l = 0; l < L; ++l) {
-        Contact& c = pairs[k[l]];
-        ContactLoad& load = pairs.loads[k[l]];
+#pragma omp parallel reduction(max : worst)
+  {
+    const thread_clock::BusySpan span(thread_clock::Loop::pairs);
+    // each thread a consecutive run of chunks, shared by their cost (pair_balance_)
+    int thread = 0, threads = 1;
+#ifdef _OPENMP
+    thread = omp_get_thread_num();
+    threads = omp_get_num_threads();
+#endif
+    size_t first = 0, last = 0;
+    pair_balance_.range(chunks, thread, threads, first, last);
+    for (size_t chunk = first; chunk < last; ++chunk) {
+      // L touching pairs k[l], their centre-to-centre vectors and squared distances: the
+      // geometry, the law and the records, each step lane by lane
+      auto touch_lanes = [&]<int L>(const size_t (&k)[L], const Vec3 (&d)[L], const double (&dist2)[L]) {
+        ContactGeometry g[L];
+        const ContactParams* params[L];
+        const ContactGeometry* geom[L];
+        Vec3* springs[L];
+        ContactOutput out[L];
+        for (int l = 0; l < L; ++l) {
+          Contact& c = pairs[k[l]];
+          ContactLoad& load = pairs.loads[k[l]];
+          const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+          const double sum = ra + rb;
+          const double dist = std::sqrt(dist2[l]);
+          g[l].normal = d[l] / dist;
+          g[l].overlap = sum - dist;
+          load.point = sub_position[c.sub_a] + g[l].normal * (ra - 0.5 * g[l].overlap);
+          const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+          const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
+          const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
+          g[l].rel_velocity = vb - va;
+          g[l].eff_mass = effective_mass(mass[ba], mass[bb]);
+          g[l].eff_radius = ra * rb / sum;
+          params[l] = &pair_params[c.params];
+          geom[l] = &g[l];
+          springs[l] = &c.spring;
+        }
+        contact_force_lanes<L>(params, geom, dt, springs, out);
+        for (int l = 0; l < L; ++l) {
+          Contact& c = pairs[k[l]];
+          ContactLoad& load = pairs.loads[k[l]];
+          Vec3* couple = rolling_ ? &pairs.couples[k[l]] : nullptr;
+          const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+          record_touch(c, load, couple, *params[l], g[l], out[l], ang_velocity[bb] - ang_velocity[ba], dt);
+          worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
+        }
+      };
+      size_t pending_k[2];
+      Vec3 pending_d[2];
+      double pending_dist2[2];
+      int pending = 0;
+      const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
+      for (size_t k = begin; k < end; ++k) {
+        Contact& c = pairs[k];
+        const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
         const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+        const double dist2 = d.squaredNorm();
         const double sum = ra + rb;
-        const double dist = std::sqrt(dist2[l]);
-        g[l].normal = d[l] / dist;
-        g[l].overlap = sum - dist;
-        load.point = sub_position[c.sub_a] + g[l].normal * (ra - 0.5 * g[l].overlap);
-        const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-        const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
-        const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
-        g[l].rel_velocity = vb - va;
-        g[l].eff_mass = effective_mass(mass[ba], mass[bb]);
-        g[l].eff_radius = ra * rb / sum;
-        params[l] = &pair_params[c.params];
-        geom[l] = &g[l];
-        springs[l] = &c.spring;
+        if (dist2 >= sum * sum) {
+          separate(c, pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr, sum - std::sqrt(dist2));
+          touched[k] = 0;
+          continue;
+        }
+        touched[k] = 1;
+        pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
+        if (++pending == 2) {
+          touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
+          pending = 0;
+        }
       }
-      contact_force_lanes<L>(params, geom, dt, springs, out);
-      for (int l = 0; l < L; ++l) {
-        Contact& c = pairs[k[l]];
-        ContactLoad& load = pairs.loads[k[l]];
-        Vec3* couple = rolling_ ? &pairs.couples[k[l]] : nullptr;
-        const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-        record_touch(c, load, couple, *params[l], g[l], out[l], ang_velocity[bb] - ang_velocity[ba], dt);
-        worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
+      if (pending == 1) {
+        const size_t k1[1] = {pending_k[0]};
+        const Vec3 d1[1] = {pending_d[0]};
+        const double dist2_1[1] = {pending_dist2[0]};
+        touch_lanes.template operator()<1>(k1, d1, dist2_1);
       }
-    };
-    size_t pending_k[2];
-    Vec3 pending_d[2];
-    double pending_dist2[2];
-    int pending = 0;
-    const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
-    for (size_t k = begin; k < end; ++k) {
-      Contact& c = pairs[k];
-      const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
-      const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
-      const double dist2 = d.squaredNorm();
-      const double sum = ra + rb;
-      if (dist2 >= sum * sum) {
-        separate(c, pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr, sum - std::sqrt(dist2));
-        touched[k] = 0;
-        continue;
-      }
-      touched[k] = 1;
-      pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
-      if (++pending == 2) {
-        touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
-        pending = 0;
-      }
-    }
-    if (pending == 1) {
-      const size_t k1[1] = {pending_k[0]};
-      const Vec3 d1[1] = {pending_d[0]};
-      const double dist2_1[1] = {pending_dist2[0]};
-      touch_lanes.template operator()<1>(k1, d1, dist2_1);
     }
   }
   max_overlap_ratio_seen_ = std::max(worst, wall_contact_forces());
@@ -165,7 +203,7 @@ double World::wall_contact_forces() {
   const size_t wall_blocks = (nw + kReductionBlock - 1) / kReductionBlock;
   wall_part.assign(wall_blocks * n_walls, WallSum{});
   wall_worst.assign(wall_blocks, 0.0);
-  for_blocks(nw, [&](size_t begin, size_t end, size_t block) {
+  for_blocks(nw, thread_clock::Loop::walls, nullptr, [&](size_t begin, size_t end, size_t block) {
     WallSum* sums = &wall_part[block * n_walls];
     double block_worst = 0;
     for (size_t k = begin; k < end; ++k) {

@@ -4,6 +4,7 @@
 #include "world.hpp"
 
 #include "parallel.hpp"
+#include "thread_clock.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -135,11 +136,15 @@ inline void free_rotation(double dt, const Vec3* const (&inv_i)[L], const Vec3 (
 
 void World::update_sub_positions() {
   const int n = body_count();
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) {
-    const uint32_t s0 = first_sub[i];
-    const uint32_t s1 = i + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
-    for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + orientation[i] * sub_offset[s];
+#pragma omp parallel
+  {
+    const thread_clock::BusySpan span(thread_clock::Loop::sub_positions);
+#pragma omp for schedule(static) nowait
+    for (int i = 0; i < n; ++i) {
+      const uint32_t s0 = first_sub[i];
+      const uint32_t s1 = i + 1 < n ? first_sub[i + 1] : static_cast<uint32_t>(sub_position.size());
+      for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[i] + orientation[i] * sub_offset[s];
+    }
   }
 }
 
@@ -240,7 +245,7 @@ void World::move_bodies() {
   thread_local std::vector<IntegrationWork> part_scratch;  // as in compute_contact_forces
   std::vector<IntegrationWork>& part = part_scratch;
   part.assign((n + kReductionBlock - 1) / kReductionBlock, IntegrationWork{});
-  for_blocks(static_cast<size_t>(n), [&](size_t begin, size_t end, size_t block) {
+  for_blocks(static_cast<size_t>(n), thread_clock::Loop::bodies, &body_balance_, [&](size_t begin, size_t end, size_t block) {
     IntegrationWork work;
     // L bodies from i: spheres one at a time, clumps in pairs where they come so, so that
     // the two rotations overlap (the lane count a template argument: the loops unroll)

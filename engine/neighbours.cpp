@@ -2,6 +2,8 @@
 // grid, candidate pairs, history carried over, the body -> contact index).
 #include "world.hpp"
 
+#include "thread_clock.hpp"
+
 #include <algorithm>
 #include <array>
 
@@ -75,6 +77,7 @@ void World::rebuild_neighbours() {
   const uint32_t nsub = static_cast<uint32_t>(sub_position.size());
 #pragma omp parallel num_threads(nthreads)
   {
+    const thread_clock::BusySpan span(thread_clock::Loop::search);
     int tid = 0;
 #ifdef _OPENMP
     tid = omp_get_thread_num();
@@ -84,7 +87,7 @@ void World::rebuild_neighbours() {
     std::vector<uint64_t> local;
     // schedule(static): thread t gets the t-th contiguous block of bodies, so joining
     // the thread buffers in thread order gives the keys sorted for any thread count
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (int i = 0; i < n; ++i) {
       local.clear();
       const double ri = templates[body_template[i]].bounding_radius;
@@ -148,6 +151,7 @@ void World::rebuild_neighbours() {
   for (const Contact& c : wall_contacts) ++body_wall_start_[sub_body[c.sub_a] + 1];
   for (int i = 0; i < n; ++i) body_wall_start_[i + 1] += body_wall_start_[i];
 
+  set_balances();
   ref_position_ = position;
   turn_since_rebuild_.assign(n, 0.0);
   max_displacement_ = 0;
@@ -166,22 +170,26 @@ void World::rebuild_list(ContactList& list, const std::vector<std::vector<uint64
   for (const auto& k : keys)
     for (uint64_t key : k) fresh[at++].key = key;
   const std::vector<Contact>& old = list.records;
-#pragma omp parallel for schedule(static)
-  for (size_t c = 0; c < total; ++c) {
-    Contact& r = fresh[c];
-    r.sub_a = wall ? static_cast<uint32_t>(r.key >> 8) : static_cast<uint32_t>(r.key >> 32);
-    r.sub_b = wall ? static_cast<uint32_t>(r.key & 0xff) : static_cast<uint32_t>(r.key & 0xffffffffu);
-    const int ma = body_material[sub_body[r.sub_a]];
-    const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
-    r.params = static_cast<uint32_t>(ma * materials.size() + mb);
-    r.touching = 0;
-    r.spring = Vec3::Zero();
-    r.overlap = 0;
-    auto it = std::lower_bound(old.begin(), old.end(), r.key,
-                               [](const Contact& x, uint64_t key) { return x.key < key; });
-    if (it != old.end() && it->key == r.key) {
-      r = *it;
-      if (rolling_) fresh_couple[c] = list.couples[it - old.begin()];
+#pragma omp parallel
+  {
+    const thread_clock::BusySpan span(thread_clock::Loop::records);
+#pragma omp for schedule(static) nowait
+    for (size_t c = 0; c < total; ++c) {
+      Contact& r = fresh[c];
+      r.sub_a = wall ? static_cast<uint32_t>(r.key >> 8) : static_cast<uint32_t>(r.key >> 32);
+      r.sub_b = wall ? static_cast<uint32_t>(r.key & 0xff) : static_cast<uint32_t>(r.key & 0xffffffffu);
+      const int ma = body_material[sub_body[r.sub_a]];
+      const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
+      r.params = static_cast<uint32_t>(ma * materials.size() + mb);
+      r.touching = 0;
+      r.spring = Vec3::Zero();
+      r.overlap = 0;
+      auto it = std::lower_bound(old.begin(), old.end(), r.key,
+                                 [](const Contact& x, uint64_t key) { return x.key < key; });
+      if (it != old.end() && it->key == r.key) {
+        r = *it;
+        if (rolling_) fresh_couple[c] = list.couples[it - old.begin()];
+      }
     }
   }
   list.records.swap(fresh);

@@ -10,6 +10,7 @@
 #include "../clumps/clump_template.hpp"
 #include "contact_law.hpp"
 #include "material.hpp"
+#include "parallel.hpp"
 
 #include <cstdint>
 #include <stdexcept>
@@ -287,6 +288,11 @@ class World {
   // copy of Contact::touching, so that the gather skips the apart ones, about 70 % of
   // the candidates, without reading their loads)
   std::vector<uint8_t> pair_touching_;
+  // The threads' shares of the pair chunks and of the body blocks, by their cost at the
+  // last rebuild (engine/parallel.hpp; derived, so not saved: an even split until the
+  // next rebuild after a load, with the same results)
+  BlockBalance pair_balance_, body_balance_;
+  void set_balances();
   double max_overlap_ratio_seen_ = 0;
   double max_displacement_ = 0;        // m, bound on sub-sphere travel since the rebuild
   double max_stiffness_ = 0;           // N/m, max_contact_stiffness() frozen at finalize

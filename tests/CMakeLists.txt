@@ -18,7 +18,8 @@ set(granlab_fast_tests
   test_calibrate.cpp
   test_bad_input.cpp
   test_config.cpp
-  test_study_stats.cpp)
+  test_study_stats.cpp
+  test_parallel.cpp)
 set(granlab_slow_tests
   test_chung_ooi.cpp
   test_determinism.cpp
