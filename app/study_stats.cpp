@@ -66,7 +66,14 @@ Verdict judge(double effect, double se, int sign, const std::string& what) {
 Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int sign, const std::string& what) {
   const Spread sa = spread_of(a), sb = spread_of(b);
   if (sa.n == 0 || sb.n == 0) return {"not tested", "no runs on one side"};
-  const double se = sa.n >= 2 && sb.n >= 2 ? std::sqrt(sa.var / sa.n + sb.var / sb.n) : NAN;
+  // the seeds' scatter pooled over both groups (so that one run on one side is weighed by
+  // the other side's scatter): s^2 = ((n_a - 1) s_a^2 + (n_b - 1) s_b^2) / (n_a + n_b - 2)
+  const int dof = sa.n + sb.n - 2;
+  double se = NAN;
+  if (dof > 0) {
+    const double pooled = ((sa.n - 1) * (sa.n > 1 ? sa.var : 0) + (sb.n - 1) * (sb.n > 1 ? sb.var : 0)) / dof;
+    se = std::sqrt(pooled * (1.0 / sa.n + 1.0 / sb.n));
+  }
   return judge(sa.mean - sb.mean, se, sign, what);
 }
 

@@ -6,10 +6,11 @@
 // fraction p of the values at or below it, so that for fewer than 20 seeds the 5-95 %
 // range is the smallest and largest value. A verdict weighs an effect by its t
 // statistic, effect / standard error: the difference of two groups' means over
-// sqrt(s_a^2/n_a + s_b^2/n_b), or a least-squares slope over every run over its
+// s sqrt(1/n_a + 1/n_b) with the scatter s pooled over both groups (so that a group of
+// one run is weighed by the other's scatter), or a least-squares slope over every run over its
 // standard error sqrt(SSR / (n - 2) / Sxx). |t| >= 2 with the claimed sign agrees, |t| >= 2
 // against it does not agree, smaller |t| is not resolved; without a scatter to weigh
-// it by (one run per group, or two points on a line) it is not tested.
+// it by (one run on each side, or two points on a line) it is not tested.
 #pragma once
 
 #include "config/json_reader.hpp"

@@ -59,9 +59,14 @@ TEST_CASE("a study's range over seeds is by nearest rank and its verdicts weigh 
   CHECK(trend(x, down, +1, "y on x").word == "does not agree");
   CHECK(trend(x, flat, +1, "y on x").word == "not resolved");
   CHECK(trend({0, 1}, {0, 1}, +1, "y on x").word == "not tested");  // two points: no scatter
-  // two groups: the difference of means over sqrt(s_a^2/n_a + s_b^2/n_b)
+  // two groups: the difference of means over s sqrt(1/n_a + 1/n_b), s pooled
   CHECK(compare({40, 41, 39}, {35, 36, 34}, +1, "a - b").word == "agrees");
-  CHECK(compare({40, 41, 39}, {39.5, 40.5, 38.5}, +1, "a - b").word == "not resolved");
+  CHECK(compare({40, 41, 39}, {39.5, 40.5, 38.5}, +1, "a - b").word == "not resolved");  // t 0.61
+  // one run against three: the three's scatter (s = 1) weighs it, t = 5 / sqrt(1 + 1/3) = 4.3
+  const Verdict one = compare({40}, {35, 36, 34}, +1, "a - b");
+  CHECK(one.word == "agrees");
+  CHECK(one.why.find("t +4.3") != std::string::npos);
+  CHECK(compare({35.5}, {35, 36, 34}, +1, "a - b").word == "not resolved");
   CHECK(compare({40}, {35}, +1, "a - b").word == "not tested");
   CHECK(compare({}, {35, 36}, +1, "a - b").word == "not tested");
   CHECK(both(judge(3, 1, +1, "a"), judge(1, 1, +1, "b")).word == "not resolved");
