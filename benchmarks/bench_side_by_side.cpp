@@ -13,7 +13,11 @@
 //     count with the median steps per second and the state at the end: the wall
 //     stresses and the mean number of particle contacts per particle (walls excluded).
 //
-// How: build/benchmarks/bench_side_by_side DIR clumps|spheres N STEPS
+// With `at_rest` last it does instead the job of the LIGGGHTS side-by-side: a packing
+// jammed without friction (jammed_packing below), exported, and stepped with every wall
+// at rest.
+//
+// How: build/benchmarks/bench_side_by_side DIR clumps|spheres N STEPS [at_rest]
 #include "bench_common.hpp"
 
 #include "analysis/micro_measures.hpp"
@@ -64,6 +68,7 @@ void export_packing(const Specimen& sp, const std::string& file, double rate, co
   j["density"] = m.density;
   j["damping_ratio"] = m.damping_ratio;
   j["local_damping"] = w.settings.damping_coefficient;
+  j["skin"] = w.settings.skin;
   std::vector<double> masses = w.mass;
   std::nth_element(masses.begin(), masses.begin() + masses.size() / 2, masses.end());
   j["median_mass"] = masses[masses.size() / 2];
@@ -81,11 +86,70 @@ void export_packing(const Specimen& sp, const std::string& file, double rate, co
   std::ofstream(file) << j.dump() << '\n';
 }
 
+// A packing jammed without friction: compacted and consolidated at 100 kPa with every
+// pair's friction 0, then given back its friction. Its contacts carry no tangential
+// spring, so the export (which cannot carry them) loses nothing, and stepped with the
+// walls at rest it stays jammed at its pressure; a packing consolidated with friction
+// 0.5 and its springs reset collapses at fixed volume instead (contacts per particle
+// 3.2 -> 0.1 in 10,000 steps).
+Specimen jammed_packing(int n, const ClumpTemplate& shape) {
+  RunDef def = bench_run(n, shape);
+  CompactionDef compaction;
+  compaction.stress = 1e5;
+  compaction.rate.inertial_number = 1e-2;
+  ConsolidationDef consolidation;
+  consolidation.stress = 1e5;
+  consolidation.tolerance = 0.01;
+  consolidation.max_unbalanced = 0.05;
+  def.stages = {compaction, consolidation};
+  Specimen sp = build_specimen(def);
+  const std::vector<ContactParams> with_friction = sp.world->pair_params;
+  for (ContactParams& p : sp.world->pair_params) p.friction = 0;
+  run_stages(def, sp, {});
+  sp.world->pair_params = with_friction;
+  return sp;
+}
+
+// The at-rest job of the LIGGGHTS side-by-side (benchmarks/liggghts_side_by_side.sh):
+// the jammed packing exported, then stepped `steps` steps with every wall at rest at 1
+// and 2 threads.
+int at_rest(const std::filesystem::path& dir, bool clumps, int n, long steps) {
+  Specimen prepared = jammed_packing(n, clumps ? p2() : sphere());
+  put_at_rest(*prepared.world);
+  export_packing(prepared, (dir / "packing.json").string(), 0, prepared.world->materials[0]);
+  const double z0 = mean_particle_contacts(*prepared.world);
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    std::vector<double> times;
+    double z = 0;
+    Vec3 sigma = Vec3::Zero();
+    for (int rep = 0; rep < 3; ++rep) {
+      World w = *prepared.world;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (long k = 0; k < steps; ++k) w.step();
+      times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      z = mean_particle_contacts(w);
+      sigma = wall_stresses(w, prepared.box);
+    }
+    std::sort(times.begin(), times.end());
+    const double t = times[1];
+    std::printf("code=granlab case=%s_%d_at_rest threads=%d steps=%ld seconds=%.3f steps_per_s=%.1f contacts_per_particle=%.3f "
+                "(at the start %.3f) mean_wall_stress=%.0f\n",
+                clumps ? "clumps" : "spheres", n, threads, steps, t, steps / t, z, z0, sigma.mean());
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 6 && std::strcmp(argv[5], "at_rest") == 0) {
+    std::filesystem::create_directories(argv[1]);
+    return at_rest(argv[1], std::strcmp(argv[2], "clumps") == 0, std::atoi(argv[3]), std::atol(argv[4]));
+  }
   if (argc != 5) {
-    std::fprintf(stderr, "usage: bench_side_by_side DIR clumps|spheres N STEPS\n");
+    std::fprintf(stderr, "usage: bench_side_by_side DIR clumps|spheres N STEPS [at_rest]\n");
     return 2;
   }
   const std::filesystem::path dir(argv[1]);
