@@ -50,8 +50,10 @@ inline RunDef bench_run(int n, const ClumpTemplate& shape) {
   return r;
 }
 
-// A consolidated dense packing of n grains.
-inline Specimen dense_packing(int n, const ClumpTemplate& shape) {
+// A consolidated dense packing of n grains; `jammed_frictionless`: compacted and
+// consolidated with every pair's friction 0 and then given it back, so that no contact
+// holds a tangential spring (a packing that stays jammed when its springs are reset).
+inline Specimen dense_packing(int n, const ClumpTemplate& shape, bool jammed_frictionless = false) {
   RunDef def = bench_run(n, shape);
   CompactionDef compaction;
   compaction.stress = 1e5;
@@ -63,7 +65,11 @@ inline Specimen dense_packing(int n, const ClumpTemplate& shape) {
   consolidation.max_unbalanced = 0.05;
   def.stages = {compaction, consolidation};
   Specimen sp = build_specimen(def);
+  const std::vector<ContactParams> with_friction = sp.world->pair_params;
+  if (jammed_frictionless)
+    for (ContactParams& p : sp.world->pair_params) p.friction = 0;
   const RunSummary s = run_stages(def, sp, {});
+  sp.world->pair_params = with_friction;
   std::fprintf(stderr, "prepared %d grains in %ld steps (%.0f s), e = %.3f\n", n, s.steps, s.wall_seconds,
                s.final_void_ratio);
   return sp;

@@ -14,8 +14,7 @@
 //     stresses and the mean number of particle contacts per particle (walls excluded).
 //
 // With `at_rest` last it does instead the job of the LIGGGHTS side-by-side: a packing
-// jammed without friction (jammed_packing below), exported, and stepped with every wall
-// at rest.
+// jammed without friction (at_rest below), exported, and stepped with every wall at rest.
 //
 // How: build/benchmarks/bench_side_by_side DIR clumps|spheres N STEPS [at_rest]
 #include "bench_common.hpp"
@@ -86,35 +85,15 @@ void export_packing(const Specimen& sp, const std::string& file, double rate, co
   std::ofstream(file) << j.dump() << '\n';
 }
 
-// A packing jammed without friction: compacted and consolidated at 100 kPa with every
-// pair's friction 0, then given back its friction. Its contacts carry no tangential
-// spring, so the export (which cannot carry them) loses nothing, and stepped with the
-// walls at rest it stays jammed at its pressure; a packing consolidated with friction
-// 0.5 and its springs reset collapses at fixed volume instead (contacts per particle
-// 3.2 -> 0.1 in 10,000 steps).
-Specimen jammed_packing(int n, const ClumpTemplate& shape) {
-  RunDef def = bench_run(n, shape);
-  CompactionDef compaction;
-  compaction.stress = 1e5;
-  compaction.rate.inertial_number = 1e-2;
-  ConsolidationDef consolidation;
-  consolidation.stress = 1e5;
-  consolidation.tolerance = 0.01;
-  consolidation.max_unbalanced = 0.05;
-  def.stages = {compaction, consolidation};
-  Specimen sp = build_specimen(def);
-  const std::vector<ContactParams> with_friction = sp.world->pair_params;
-  for (ContactParams& p : sp.world->pair_params) p.friction = 0;
-  run_stages(def, sp, {});
-  sp.world->pair_params = with_friction;
-  return sp;
-}
-
-// The at-rest job of the LIGGGHTS side-by-side (benchmarks/liggghts_side_by_side.sh):
-// the jammed packing exported, then stepped `steps` steps with every wall at rest at 1
-// and 2 threads.
+// The at-rest job of the LIGGGHTS side-by-side (benchmarks/liggghts_side_by_side.sh): a
+// packing jammed without friction and given friction 0.5 (its contacts carry no
+// tangential spring, so the export, which cannot carry them, loses nothing, and stepped
+// with the walls at rest it stays jammed at its pressure; a packing consolidated with
+// friction and its springs reset collapses at fixed volume instead: contacts per particle
+// 3.2 -> 0.1 in 10,000 steps), exported, then stepped `steps` steps with every wall at
+// rest at 1 and 2 threads.
 int at_rest(const std::filesystem::path& dir, bool clumps, int n, long steps) {
-  Specimen prepared = jammed_packing(n, clumps ? p2() : sphere());
+  Specimen prepared = dense_packing(n, clumps ? p2() : sphere(), true);
   put_at_rest(*prepared.world);
   export_packing(prepared, (dir / "packing.json").string(), 0, prepared.world->materials[0]);
   const double z0 = mean_particle_contacts(*prepared.world);

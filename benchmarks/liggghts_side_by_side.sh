@@ -17,12 +17,7 @@ set -euo pipefail
 build=${1:-build}
 steps=${2:-10000}
 here=$(cd "$(dirname "$0")" && pwd)
-if ! command -v liggghts >/dev/null; then
-  sudo_cmd=""
-  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
-  $sudo_cmd apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends liggghts
-fi
+bash "$here/need_package.sh" liggghts liggghts
 out=$(mktemp -d)
 results="$out/results.txt"
 "$build/benchmarks/bench_side_by_side" "$out" spheres 2300 "$steps" at_rest | tee -a "$results"

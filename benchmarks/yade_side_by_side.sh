@@ -17,12 +17,7 @@ set -euo pipefail
 build=${1:-build}
 steps=${2:-2000}
 here=$(cd "$(dirname "$0")" && pwd)
-if ! command -v yade >/dev/null; then
-  sudo_cmd=""
-  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
-  $sudo_cmd apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends yade
-fi
+bash "$here/need_package.sh" yade yade
 out=$(mktemp -d)
 results="$out/results.txt"
 for kind in clumps spheres; do
