@@ -607,11 +607,12 @@ int write_seed_study(const std::string& dir_name, const std::string& out_name, c
   for (const char* c : kCampaigns) {
     const fs::path d = dir / c;
     if (!fs::is_directory(d)) continue;
-    try {
-      campaigns[c] = read_campaign(d, c, opt);
-    } catch (const ConfigError&) {
-      campaigns[c] = {};  // a campaign folder with no complete run yet
-    }
+    // a campaign folder with no complete run yet is a campaign not run; one with runs is
+    // read, and a damaged run in it is an error, not a campaign quietly left out
+    bool any = false;
+    for (const auto& e : fs::directory_iterator(d))
+      any = any || (e.is_directory() && fs::exists(e.path() / "summary.json") && fs::exists(e.path() / "results.h5"));
+    campaigns[c] = any ? read_campaign(d, c, opt) : std::vector<StudyRun>{};
   }
 
   const fs::path partial = begin_output(out, "study");

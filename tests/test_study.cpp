@@ -3,6 +3,7 @@
 #include "analysis/failure_criteria.hpp"
 #include "app/campaign.hpp"
 #include "app/config/json_reader.hpp"
+#include "app/output_folder.hpp"
 #include "cli.hpp"
 #include "csv_table.hpp"
 #include "lab_fixtures.hpp"
@@ -100,6 +101,10 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
 
   // again: the study granlab wrote is replaced
   CHECK(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
+  // a campaign folder with no run yet is a campaign not run
+  open_collection_folder(dir / "constant_volume", "campaign");  // as `granlab run` starts one
+  REQUIRE(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
+  CHECK(read_json_file((dir / "study" / "study.json").string())["claims"][20]["verdict"] == "not run");
   // bad input: exit 2, naming the folder
   const fs::path empty = root / "empty";
   fs::create_directories(empty);
