@@ -50,15 +50,25 @@ Json to_json(const Spread& s) {
 }
 
 
+double t_critical(int dof) {
+  // two-sided 5 % points of Student's t (any table; 1.96 is the normal limit)
+  static const double table[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086};
+  if (dof < 1) return INFINITY;
+  if (dof <= 20) return table[dof - 1];
+  return dof <= 30 ? 2.042 : dof <= 60 ? 2.000 : 1.960;
+}
+
 // The t statistic of an effect expected with sign `sign`, and the verdict it gives.
-Verdict judge(double effect, double se, int sign, const std::string& what) {
+Verdict judge(double effect, double se, int dof, int sign, const std::string& what) {
   if (!std::isfinite(effect)) return {"not tested", "no runs to compare"};
-  if (!(se > 0) || !std::isfinite(se))
+  if (!(se > 0) || !std::isfinite(se) || dof < 1)
     return {"not tested", what + " " + num(effect, "%+.3g") + ", with no scatter to weigh it by (one run per group, or values that do not vary)"};
-  const double t = effect / se;
-  const std::string tt = what + " " + num(effect, "%+.3g") + " +- " + num(se, "%.2g") + " (t " + num(t, "%+.1f") + ")";
-  if (t * sign >= 2) return {"agrees", tt};
-  if (t * sign <= -2) return {"does not agree", tt + ", against the paper's sign"};
+  const double t = effect / se, bar = t_critical(dof);
+  const std::string tt = what + " " + num(effect, "%+.3g") + " +- " + num(se, "%.2g") + " (t " + num(t, "%+.1f") + " on " +
+                         std::to_string(dof) + " dof, bar " + num(bar, "%.2f") + ")";
+  if (t * sign >= bar) return {"agrees", tt};
+  if (t * sign <= -bar) return {"does not agree", tt + ", against the paper's sign"};
   return {"not resolved", tt + ": within the seeds' scatter"};
 }
 
@@ -74,7 +84,7 @@ Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int 
     const double pooled = ((sa.n - 1) * (sa.n > 1 ? sa.var : 0) + (sb.n - 1) * (sb.n > 1 ? sb.var : 0)) / dof;
     se = std::sqrt(pooled * (1.0 / sa.n + 1.0 / sb.n));
   }
-  return judge(sa.mean - sb.mean, se, sign, what);
+  return judge(sa.mean - sb.mean, se, dof, sign, what);
 }
 
 // The least-squares slope of y on x over every run, expected with `sign`.
@@ -94,7 +104,7 @@ Verdict trend(const std::vector<double>& x, const std::vector<double>& y, int si
   double ssr = 0;
   for (auto [a, b] : p) ssr += std::pow(b - my - slope * (a - mx), 2);
   const double se = n > 2 ? std::sqrt(ssr / (n - 2) / sxx) : NAN;
-  return judge(slope, se, sign, what + " slope");
+  return judge(slope, se, static_cast<int>(n) - 2, sign, what + " slope");
 }
 
 Verdict both(const Verdict& a, const Verdict& b) {

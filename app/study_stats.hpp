@@ -8,9 +8,11 @@
 // statistic, effect / standard error: the difference of two groups' means over
 // s sqrt(1/n_a + 1/n_b) with the scatter s pooled over both groups (so that a group of
 // one run is weighed by the other's scatter), or a least-squares slope over every run over its
-// standard error sqrt(SSR / (n - 2) / Sxx). |t| >= 2 with the claimed sign agrees, |t| >= 2
-// against it does not agree, smaller |t| is not resolved; without a scatter to weigh
-// it by (one run on each side, or two points on a line) it is not tested.
+// standard error sqrt(SSR / (n - 2) / Sxx). |t| at or past the two-sided 5 % point of
+// Student's t for its degrees of freedom (n_a + n_b - 2, n - 2; 12.7 for one, 2.31 for
+// eight, 1.96 in the limit) with the claimed sign agrees, past it against the sign does
+// not agree, smaller |t| is not resolved; without a scatter to weigh it by (one run on
+// each side, or two points on a line) it is not tested.
 #pragma once
 
 #include "config/json_reader.hpp"
@@ -34,8 +36,11 @@ struct Verdict {
   std::string why;
 };
 
-// An effect expected with sign `sign` (+1 or -1) and its standard error; `what` names it.
-Verdict judge(double effect, double se, int sign, const std::string& what);
+// The two-sided 5 % point of Student's t on `dof` degrees of freedom (infinite below 1).
+double t_critical(int dof);
+// An effect expected with sign `sign` (+1 or -1), its standard error and the degrees of
+// freedom of that error; `what` names it.
+Verdict judge(double effect, double se, int dof, int sign, const std::string& what);
 // mean(a) - mean(b), expected with `sign`.
 Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int sign, const std::string& what);
 // The slope of y on x over the pairs where both are finite, expected with `sign`.

@@ -553,7 +553,7 @@ void Study::inside_outside() {
       if (q > 0) logs.push_back(std::log(q)), ratios.push_back(q);
     }
     const Spread s = spread_of(ratios), l = spread_of(logs);
-    Verdict v = judge(l.mean, l.n >= 2 ? std::sqrt(l.var / l.n) : NAN, row.sign, "mean log ratio");
+    Verdict v = judge(l.mean, l.n >= 2 ? std::sqrt(l.var / l.n) : NAN, l.n - 1, row.sign, "mean log ratio");
     if (s.n == 0) v = {"not tested", "no detected band in the study"};
     if (std::isfinite(row.lo) && s.n > 0) {
       const bool inside = s.median >= row.lo && s.median <= row.hi;
@@ -633,8 +633,9 @@ int write_seed_study(const std::string& dir_name, const std::string& out_name, c
   for (const auto& [c, runs] : campaigns) md << ' ' << c << ' ' << runs.size() << ',';
   md << " complete runs only). Every number is a median over packing seeds with [its 5-95 % range] and (the runs); "
      << "bands are the detected ones (`granlab band` on each run's total rotation). A trend is judged by its t statistic "
-     << "over the seeds' scatter: |t| >= 2 with the paper's sign agrees, |t| >= 2 against it does not agree, "
-     << "otherwise it is not resolved. Figures and their data: `figures/`.\n\n"
+     << "over the seeds' scatter: |t| past the two-sided 5 % point of Student's t for its degrees of freedom, with the "
+     << "paper's sign, agrees; past it against the sign, does not agree; otherwise it is not resolved. "
+     << "Figures and their data: `figures/`.\n\n"
      << "| source | claim | granlab | paper | verdict | why |\n|---|---|---|---|---|---|\n";
   for (const Claim& c : s.claims) {
     md << "| " << md_cell(c.source) << " | " << md_cell(c.claim) << " | " << md_cell(c.granlab) << " | " << md_cell(c.published) << " | **"

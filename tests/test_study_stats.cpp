@@ -34,7 +34,7 @@ TEST_CASE("Lade-Duncan and Matsuoka-Nakai give the phi(b) of the computed curves
   CHECK_THROWS_AS(criterion_phi_deg(FailureCriterion::matsuoka_nakai, 95, 0.5), std::invalid_argument);
 }
 
-TEST_CASE("a study's range over seeds is by nearest rank and its verdicts weigh a trend against the seeds' scatter", "[study]") {
+TEST_CASE("a study's range over seeds is by nearest rank and its verdicts weigh a trend by Student's t against the seeds' scatter", "[study]") {
   using namespace granlab::study;
   // eight seeds: the 5-95 % range is the smallest and largest; twenty: the 1st and 19th
   const Spread s8 = spread_of({5, 1, 7, 3, 8, 2, 6, 4, NAN});
@@ -62,13 +62,22 @@ TEST_CASE("a study's range over seeds is by nearest rank and its verdicts weigh 
   // two groups: the difference of means over s sqrt(1/n_a + 1/n_b), s pooled
   CHECK(compare({40, 41, 39}, {35, 36, 34}, +1, "a - b").word == "agrees");
   CHECK(compare({40, 41, 39}, {39.5, 40.5, 38.5}, +1, "a - b").word == "not resolved");  // t 0.61
-  // one run against three: the three's scatter (s = 1) weighs it, t = 5 / sqrt(1 + 1/3) = 4.3
-  const Verdict one = compare({40}, {35, 36, 34}, +1, "a - b");
+  // one run against three: the three's scatter (s = 1) weighs it, t = 6 / sqrt(1 + 1/3) =
+  // 5.2 on 2 degrees of freedom, past their bar of 4.30; t = 4 / 1.155 = 3.5 is not
+  const Verdict one = compare({41}, {35, 36, 34}, +1, "a - b");
   CHECK(one.word == "agrees");
-  CHECK(one.why.find("t +4.3") != std::string::npos);
+  CHECK(one.why.find("t +5.2 on 2 dof") != std::string::npos);
+  CHECK(compare({39}, {35, 36, 34}, +1, "a - b").word == "not resolved");
   CHECK(compare({35.5}, {35, 36, 34}, +1, "a - b").word == "not resolved");
   CHECK(compare({40}, {35}, +1, "a - b").word == "not tested");
   CHECK(compare({}, {35, 36}, +1, "a - b").word == "not tested");
-  CHECK(both(judge(3, 1, +1, "a"), judge(1, 1, +1, "b")).word == "not resolved");
-  CHECK(both(judge(3, 1, +1, "a"), judge(-3, 1, +1, "b")).word == "does not agree");
+  CHECK(both(judge(3, 1, 10, +1, "a"), judge(1, 1, 10, +1, "b")).word == "not resolved");
+  CHECK(both(judge(3, 1, 10, +1, "a"), judge(-3, 1, 10, +1, "b")).word == "does not agree");
+  // the bar is Student's: t = 4.1 on one degree of freedom (three points on a line) is
+  // not resolved, on eight it agrees
+  CHECK(t_critical(1) == Approx(12.706));
+  CHECK(t_critical(8) == Approx(2.306));
+  CHECK(t_critical(1000) == Approx(1.960));
+  CHECK(judge(4.1, 1, 1, +1, "a").word == "not resolved");
+  CHECK(judge(4.1, 1, 8, +1, "a").word == "agrees");
 }
