@@ -56,8 +56,8 @@ struct StudyRun {
   std::string campaign, name;
   Json summary, band;
   Columns rows;
-  double b_target = NAN, sigma3 = NAN, sphericity = NAN, angularity = NAN;
-  std::string path, shape;
+  double b_target = NAN, sigma3 = NAN, sphericity = NAN;
+  std::string shape;
   bool detected = false;
   double band_deg = NAN;
   std::string pattern = "none";
@@ -87,7 +87,6 @@ void read_factors(StudyRun& r, const Json& config) {
     if (const auto* c = std::get_if<ConsolidationDef>(&s)) r.sigma3 = c->stress;
     if (const auto* sh = std::get_if<ShearDef>(&s)) {
       if (sh->sigma3) r.sigma3 = *sh->sigma3;
-      r.path = shear_path_name(sh->path);
       if (sh->true_triaxial()) r.b_target = sh->b_target();
     }
   }
@@ -98,9 +97,7 @@ void read_factors(StudyRun& r, const Json& config) {
     if (m.fraction > most) most = m.fraction, name = m.name;
   for (const auto& [n, t] : sp.templates)
     if (n == name) {
-      const ShapeIndices s = shape_indices(t.spheres);
-      r.sphericity = s.sphericity;
-      r.angularity = s.angularity_deg;
+      r.sphericity = shape_indices(t.spheres).sphericity;
     }
   r.shape = name;
 }
