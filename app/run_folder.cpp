@@ -317,6 +317,7 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"max_b_error", sum.servo_b ? Json(sum.max_b_error) : Json(nullptr)},
             {"max_sigma3_error_step", sum.servo_sigma3 ? Json(sum.max_sigma3_error_step) : Json(nullptr)},
             {"max_b_error_step", sum.servo_b ? Json(sum.max_b_error_step) : Json(nullptr)},
+            {"max_volume_error", sum.constant_volume ? Json(sum.max_volume_error) : Json(nullptr)},
             {"d50", sum.d50},
             {"prepared_void_ratio", sum.prepared_void_ratio},
             {"compaction_friction", sum.compaction_friction},

@@ -11,7 +11,7 @@ namespace {
 template <class IO, class S>
 void stage_fields(IO& io, S& st) {
   io.field(st.begun), io.field(st.n), io.field(st.saved_params), io.field(st.servo), io.field(st.speed_cap);
-  io.field(st.sigma3);
+  io.field(st.sigma3), io.field(st.pressure_integral);
   io.field(st.next_frame), io.field(st.i_sum), io.field(st.i_count), io.field(st.rows), io.field(st.sig_sum);
   io.field(st.sig_count);
   auto& p = st.prepare;
@@ -20,11 +20,9 @@ void stage_fields(IO& io, S& st) {
   io.field(p.mu), io.field(p.phase), io.field(p.phase_begun), io.field(p.k), io.field(p.saved), io.field(p.axes);
 }
 
-// The fields, then the membrane and the prepare stage's worlds where present.
+// The fields, then the prepare stage's worlds where present (the membrane is the bench's).
 void put_stage_state(StateWriter& out, const StageState& st) {
   stage_fields(out, st);
-  out.put(st.membrane.has_value());
-  if (st.membrane) st.membrane->save(out);
   for (const std::optional<World>* w : {&st.trial, &st.best}) {
     out.put(w->has_value());
     if (*w) (*w)->save(out);
@@ -33,7 +31,6 @@ void put_stage_state(StateWriter& out, const StageState& st) {
 
 void get_stage_state(StateReader& in, StageState& st) {
   stage_fields(in, st);
-  if (in.get<bool>()) st.membrane.emplace(PressureMembrane::load(in));
   for (std::optional<World>* w : {&st.trial, &st.best})
     if (in.get<bool>()) w->emplace().load(in);
 }
@@ -47,6 +44,8 @@ void save_run_state(StateWriter& out, const Bench& b, long next_step) {
   out.put(b.sum), out.put(b.ref), out.put(b.rate_now), out.put(b.stage), out.put(b.consolidation_stress);
   out.put(b.seconds_before + b.elapsed());
   put_stage_state(out, b.state);
+  out.put(b.membrane.has_value());
+  if (b.membrane) b.membrane->save(out);
   out.put(next_step);
 }
 
@@ -59,6 +58,7 @@ RunSummary resume_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb
   in.get(bench.sum), in.get(bench.ref), in.get(bench.rate_now), in.get(bench.stage), in.get(bench.consolidation_stress);
   in.get(bench.seconds_before);
   get_stage_state(in, bench.state);
+  if (in.get<bool>()) bench.membrane.emplace(PressureMembrane::load(in));
   in.get(bench.state.n);
   if (!in.done()) throw std::runtime_error("checkpoint: bytes left over");
   return run_from(bench, true);

@@ -78,6 +78,10 @@ struct RelaxationDef {
   bool operator==(const RelaxationDef&) const = default;
 };
 
+enum class Sigma3Boundary { walls, membrane };
+
+// The membrane (lab/membrane.hpp) on the sigma3 faces, laid on at a consolidation (the
+// specimen beds into it under the cell pressure before shearing) or at the shear stage.
 struct ConsolidationDef {
   double stress = 0;       // Pa (required)
   double tolerance = 0.005;  // |sigma_i / stress - 1| on every axis
@@ -85,14 +89,16 @@ struct ConsolidationDef {
   double alpha = 0.2;      // its servo: proportional factor (no overshoot on a step)
   double beta = 0;         // integral factor
   long max_steps = kStageMaxSteps;
+  // membrane: the X3 walls give way to the membrane at `stress`, the others are servoed;
+  // the shear stage after it keeps that membrane
+  Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
+  double membrane_cell = 0.5;  // d50
   bool operator==(const ConsolidationDef&) const = default;
 };
 
 // triaxial_compression and triaxial_extension are the true triaxial path at b = 0 and 1.
 enum class ShearPath { true_triaxial, triaxial_compression, triaxial_extension, plane_strain, constant_volume,
                        lateral_stress };
-enum class Sigma3Boundary { walls, membrane };
-
 struct ShearDef {
   ShearPath path = ShearPath::true_triaxial;
   double b = 0;               // true_triaxial
@@ -104,6 +110,10 @@ struct ShearDef {
   long max_steps = kStageMaxSteps;  // reaching it ends the shearing normally
   Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
   double membrane_cell = 0.5;  // d50, the membrane's cell size
+  // constant_volume with a membrane: its pressure is servoed to hold the volume
+  // (lab/shear.hpp), p = K (err + beta sum of err), K = volume_gain kn_max / d50
+  double volume_gain = 1.0;
+  double volume_integral = 1e-2;  // beta, per step
 
   // b held by the servo on the true triaxial paths
   double b_target() const {

@@ -42,6 +42,10 @@ struct RunSummary {
   double max_b_error_step = 0;
   bool servo_sigma3 = false;   // a servo held sigma3 while shearing (summary.json: null if not)
   bool servo_b = false;        // a servo held b (true triaxial; summary.json: null if not)
+  // constant volume: max |eps_v| of the records once eps_a > 0.5 % (summary.json: null
+  // on other paths; 0 to rounding between rigid walls, the servo's error on a membrane)
+  double max_volume_error = 0;
+  bool constant_volume = false;
   double d50 = 0;
   double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
   double compaction_friction = 0;  // the compaction friction that reached it

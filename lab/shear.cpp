@@ -58,8 +58,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
     // a membrane replaces the sigma3 walls; laid on before the reference is taken (its
     // walls keep their positions, so the box and e0 are those of the consolidated specimen)
     if (s.sigma3_boundary == Sigma3Boundary::membrane) {
-      st.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
-      st.membrane->apply(w, box, st.sigma3);
+      if (!bench.membrane) bench.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
+      bench.membrane->apply(w, box, st.sigma3);
     }
     bench.ref = reference_box(w, box);
     sum.e0 = void_ratio(w, box, sp.solid_volume);
@@ -73,6 +73,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
     // triaxial paths
     sum.servo_sigma3 = s.path != ShearPath::constant_volume;
     sum.servo_b = s.true_triaxial();
+    sum.constant_volume = s.path == ShearPath::constant_volume;
+    st.pressure_integral = st.sigma3;
     for (int k = 1; k < 3; ++k) {
       st.servo[k] = ServoAxis{k, servo.alpha, servo.beta};
       st.servo[k].dashpot_in_gain = servo.dashpot_in_gain;
@@ -88,8 +90,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
   const int frames = bench.def.output.frames;
   const long every = bench.def.output.record_every;
   auto hold_sigma3 = [&]() {
-    if (st.membrane)
-      st.membrane->apply(w, box, sigma3);
+    if (bench.membrane)
+      bench.membrane->apply(w, box, sigma3);
     else
       servo3.update(w, box, sigma3, v_cap);
   };
@@ -119,7 +121,19 @@ void run_stage(Bench& bench, const ShearDef& s) {
         // after this step L1' = L1 - 2 v dt; choose L2', L3' so that L1' L2' L3' = V0
         const double dt = w.settings.dt;
         const double l1n = l[0] - 2 * v_axial * dt;
-        if (s.plane_strain) {
+        if (bench.membrane) {
+          // the membrane's pressure is servoed on the volume the step is heading for
+          const double err = l1n * l[1] * l[2] / ref.volume - 1;
+          const double gain = s.volume_gain * w.max_contact_stiffness() / sp.d50;
+          st.pressure_integral += s.volume_integral * gain * err;
+          double p = st.pressure_integral + gain * err;
+          if (p < 0) st.pressure_integral = -gain * err, p = 0;  // a membrane cannot pull
+          if (s.plane_strain)
+            set_axis_speed(w, box, 1, 0);
+          else
+            servo2.update(w, box, p, v_cap);
+          bench.membrane->apply(w, box, p);
+        } else if (s.plane_strain) {
           set_axis_speed(w, box, 1, 0);
           const double l3n = ref.volume / (l1n * l[1]);
           set_axis_speed(w, box, 2, 0.5 * (l[2] - l3n) / dt);
@@ -152,6 +166,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
       st.rows.push_back(m);
       st.i_sum += m.inertial_number;
       ++st.i_count;
+      if (sum.constant_volume && m.eps[0] > kSettledStrain)
+        sum.max_volume_error = std::max(sum.max_volume_error, std::abs(m.eps_v));
       if (sum.servo_sigma3 && m.eps[0] > kSettledStrain) {
         sum.max_sigma3_error = std::max(sum.max_sigma3_error, std::abs(m.sigma[2] / sigma3 - 1));
         if (sum.servo_b) sum.max_b_error = std::max(sum.max_b_error, std::abs(m.b - b_target));

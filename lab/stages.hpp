@@ -52,7 +52,7 @@ struct StageState {
   double speed_cap = 0;  // m/s, consolidation: the servo's cap, from the box at the stage's start
   // shear
   double sigma3 = 0;
-  std::optional<PressureMembrane> membrane;
+  double pressure_integral = 0;  // Pa, constant volume on a membrane: the integral part of its pressure
   int next_frame = 1;
   double i_sum = 0;
   long i_count = 0;
@@ -84,6 +84,7 @@ class Bench {
   int stage = 0;                    // index of the stage running
   double consolidation_stress = 0;  // Pa, of the last prepare or consolidation stage
   StageState state;                 // of the running stage
+  std::optional<PressureMembrane> membrane;  // on the sigma3 faces, once laid on (kept to the end)
   double seconds_before = 0;        // wall seconds of the sessions before a resume
 
   void record() const;  // a macro row of the state now

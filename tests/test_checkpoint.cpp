@@ -158,6 +158,16 @@ TEST_CASE("a run killed at random moments three times resumes to the bytes of on
   kill_three_times_and_compare(test::scratch("checkpoint", "kill"), checkpointed_run(1500));
 }
 
+TEST_CASE("a constant-volume run on a membrane laid on at consolidation, killed three times, resumes to the same bytes",
+          "[checkpoint][membrane]") {
+  // the membrane (kept by the bench across stages) and its pressure servo's integral
+  Json c = test::small_run(R"({"type": "shear", "path": "constant_volume", "axial_strain": 0.01,
+                               "sigma3_boundary": "membrane"})");
+  c["stages"][2]["sigma3_boundary"] = "membrane";
+  c["output"]["checkpoint_every"] = {{"steps", 1000}};
+  kill_three_times_and_compare(test::scratch("checkpoint", "cv_membrane"), c);
+}
+
 TEST_CASE("a prepare stage killed in its trials resumes to the bytes of one never interrupted", "[checkpoint]") {
   // the lab tests' spheres prepared to the middle of their void ratio range (0.868 to
   // 0.891 between compaction friction 0 and 0.5: a bisection of a few trials), then

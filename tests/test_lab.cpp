@@ -185,13 +185,41 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
     CHECK(r.err.find(k.path + ":") != std::string::npos);
   }
   {
-    // a membrane holds sigma3, which the constant-volume path leaves free
+    // a membrane laid on at consolidation stays: the shear after it must use it, with its cells
     Json cv = good;
-    cv["stages"][3] = {{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"}};
-    const CliResult r = granlab_run(cv, out);
+    cv["stages"][2]["sigma3_boundary"] = "membrane";
+    cv["stages"][3] = {{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}};
+    struct Bad {
+      Json shear;
+      std::string path;
+    };
+    const std::vector<Bad> bad = {
+        {cv["stages"][3], "/stages/3:"},  // on walls
+        {Json{{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"membrane_cell", 0.8}},
+         "/stages/3/membrane_cell:"},
+        {Json{{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"volume_gain", 500}},
+         "/stages/3/volume_gain:"},
+        // the volume servo's options belong to a constant volume held by a membrane
+        {Json{{"type", "shear"}, {"path", "plane_strain"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"volume_integral", 0.01}},
+         "/stages/3/volume_integral:"},
+    };
+    for (const Bad& k : bad) {
+      Json c = cv;
+      c["stages"][3] = k.shear;
+      const CliResult r = granlab_run(c, out);
+      INFO(k.shear.dump() << " -> " << r.err);
+      CHECK(r.status == 2);
+      CHECK(r.err.find(k.path) != std::string::npos);
+    }
+    Json cell = good;  // a consolidation's membrane cell without its membrane
+    cell["stages"][2]["membrane_cell"] = 0.5;
+    const CliResult r = granlab_run(cell, out);
     INFO(r.err);
     CHECK(r.status == 2);
-    CHECK(r.err.find("/stages/3/sigma3_boundary:") != std::string::npos);
+    CHECK(r.err.find("/stages/2/membrane_cell:") != std::string::npos);
   }
   Json c = good;
   c["sweep"] = {{"/stages/9/b", {0.1}}};

@@ -224,3 +224,82 @@ TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactl
     if (macro_values(rows2[i]) != macro_values(rows[i])) break;
   }
 }
+
+TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure servo holds V0 and follows the rigid walls' path",
+          "[membrane][lab]") {
+  ShearDef shear = test::shear_def(ShearPath::constant_volume, 0.02);
+  shear.plane_strain = true;
+  shear.sigma3_boundary = Sigma3Boundary::membrane;
+  // four-sphere clumps: a dense packing of them dilates (one of spheres liquefies at
+  // constant volume, and a membrane cannot pull)
+  auto specimen = [](RunDef d) {
+    d.specimen.templates = {{"ball", test::tetra4()}};
+    return d;
+  };
+  RunDef def = specimen(test::small_run_def(shear));
+  std::get<ConsolidationDef>(def.stages[2]).sigma3_boundary = Sigma3Boundary::membrane;
+  struct Result {
+    std::vector<MacroState> consolidation, shear;
+    RunSummary sum;
+  };
+  auto run = [](const RunDef& d, int threads) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    Result r;
+    Specimen sp = build_specimen(d);
+    RunCallbacks cb;
+    cb.record = [&](const MacroRow& row) {
+      if (std::holds_alternative<ShearDef>(d.stages[row.stage])) r.shear.push_back(row.state);
+      if (std::holds_alternative<ConsolidationDef>(d.stages[row.stage])) r.consolidation.push_back(row.state);
+    };
+    r.sum = run_stages(d, sp, cb);
+    omp_set_num_threads(saved);
+    return r;
+  };
+  const Result m = run(def, 2);
+  REQUIRE(m.shear.size() > 20);
+  REQUIRE(!m.consolidation.empty());
+  // consolidated on the membrane: its faces carry the cell pressure exactly, the walls
+  // are servoed to it within the tolerance
+  const MacroState& c = m.consolidation.back();
+  CHECK(c.sigma[2] == Approx(1e5).epsilon(1e-6));  // off by the faces' change of area in one step
+  CHECK(std::abs(c.sigma[0] / 1e5 - 1) < 0.005);
+  CHECK(std::abs(c.sigma[1] / 1e5 - 1) < 0.005);
+  // the shear starts where consolidation ended: the membrane is the same one
+  CHECK(m.shear.front().eps.norm() == 0);
+  double v_err = 0, s3_min = 1e9;
+  for (const MacroState& r : m.shear) {
+    CHECK(r.eps[1] == 0);  // the X2 walls at rest: eps2 = 0 exactly
+    if (r.eps[0] > 0.005) v_err = std::max(v_err, std::abs(r.eps_v));
+    s3_min = std::min(s3_min, r.sigma[2]);
+  }
+  // the same shear between rigid walls, which hold V0 exactly after each step
+  RunDef walls = specimen(test::small_run_def(test::shear_def(ShearPath::constant_volume, 0.02)));
+  std::get<ShearDef>(walls.stages[3]).plane_strain = true;
+  const Result r = run(walls, 2);
+  REQUIRE(r.shear.size() > 20);
+  const MacroState &me = m.shear.back(), &re = r.shear.back();
+  auto mean = [](const MacroState& s) { return s.sigma.sum() / 3; };
+  INFO("membrane: max |eps_v| " << v_err << ", sigma3 min " << s3_min << " Pa, end p " << mean(me) << " Pa, sin phi "
+                                << me.sin_phi << "; walls: end p " << mean(re) << " Pa, sin phi " << re.sin_phi);
+  // the volume is held to a small fraction of the strain the shear imposes (2 %)
+  CHECK(v_err < 5e-4);
+  CHECK(m.sum.constant_volume);
+  CHECK(m.sum.max_volume_error == Approx(v_err).epsilon(1e-12));
+  CHECK(r.sum.max_volume_error < 1e-12);
+  // the pressure is free: it leaves the consolidation stress (a dense packing's first
+  // contraction lowers it, its dilatancy then raises it)
+  CHECK(s3_min < 0.9e5);
+  CHECK(me.sigma[2] > s3_min);
+  // the two boundaries impose the same kinematics (V0, eps2 = 0, eps1): the stress paths
+  // agree to within the difference of two consolidated states
+  CHECK(std::abs(mean(me) / mean(re) - 1) < 0.2);
+  CHECK(std::abs(me.sin_phi - re.sin_phi) < 0.03);
+  // the same bits on one thread
+  const Result m1 = run(def, 1);
+  REQUIRE(m1.shear.size() == m.shear.size());
+  for (size_t i = 0; i < m.shear.size(); ++i) {
+    CHECK(macro_values(m1.shear[i]) == macro_values(m.shear[i]));
+    if (macro_values(m1.shear[i]) != macro_values(m.shear[i])) break;
+  }
+}

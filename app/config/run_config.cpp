@@ -153,8 +153,13 @@ RelaxationDef read_relaxation(const JsonNode& n) {
 }
 
 ConsolidationDef read_consolidation(const JsonNode& n) {
-  n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "alpha", "beta", "max_steps"});
+  n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "alpha", "beta", "max_steps", "sigma3_boundary",
+                "membrane_cell"});
   ConsolidationDef s;
+  if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = Sigma3Boundary::membrane;
+  if (n.has("membrane_cell") && s.sigma3_boundary != Sigma3Boundary::membrane)
+    throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
+  s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
   s.alpha = n.number_in("alpha", s.alpha, 0, 10, true);
   s.beta = n.number_in("beta", s.beta, 0, 1);
   s.stress = required_stress(n);
@@ -166,7 +171,8 @@ ConsolidationDef read_consolidation(const JsonNode& n) {
 
 ShearDef read_shear(const JsonNode& n) {
   n.allow_only({"type", "path", "b", "plane_strain", "sigma2", "sigma3", "strain_rate", "inertial_number",
-                "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell"});
+                "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell", "volume_gain",
+                "volume_integral"});
   ShearDef s;
   static const ShearPath paths[] = {ShearPath::true_triaxial, ShearPath::triaxial_compression,
                                     ShearPath::triaxial_extension, ShearPath::plane_strain,
@@ -190,8 +196,12 @@ ShearDef read_shear(const JsonNode& n) {
   if (n.has("sigma3")) s.sigma3 = n.number_in("sigma3", 0, 0, 1e12, true);
   if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = Sigma3Boundary::membrane;
   const bool membrane = s.sigma3_boundary == Sigma3Boundary::membrane;
-  if (membrane && s.path == ShearPath::constant_volume)
-    throw ConfigError(n.child_path("sigma3_boundary"), "a membrane holds sigma3, which a constant-volume path leaves free; use \"walls\"");
+  const bool servoed_volume = membrane && s.path == ShearPath::constant_volume;
+  for (const char* key : {"volume_gain", "volume_integral"})
+    if (n.has(key) && !servoed_volume)
+      throw ConfigError(n.child_path(key), "only for path constant_volume with \"sigma3_boundary\": \"membrane\"");
+  s.volume_gain = n.number_in("volume_gain", s.volume_gain, 0, 100, true);
+  s.volume_integral = n.number_in("volume_integral", s.volume_integral, 0, 1);
   if (n.has("membrane_cell") && !membrane)
     throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
   s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
@@ -230,11 +240,30 @@ RunDef read_run(const Json& json) {
   const size_t ns = stages.expect_array();
   if (ns == 0) stages.fail("expected at least one stage");
   bool sheared = false;
+  std::optional<double> membrane_cell;  // a membrane laid on at a consolidation, with its cells
   for (size_t i = 0; i < ns; ++i) {
     r.stages.push_back(read_stage(stages.at(i)));
-    if (std::holds_alternative<ShearDef>(r.stages.back())) {
+    const StageDef& st = r.stages.back();
+    if (std::holds_alternative<ShearDef>(st)) {
       if (sheared) throw ConfigError(stages.child_path(i), "one shear stage per run (sweep for more)");
       sheared = true;
+    }
+    // once laid on, the membrane stays: what follows it must load the specimen through it
+    const auto* c = std::get_if<ConsolidationDef>(&st);
+    const auto* sh = std::get_if<ShearDef>(&st);
+    if (membrane_cell) {
+      const bool on_membrane = (c && c->sigma3_boundary == Sigma3Boundary::membrane) ||
+                               (sh && sh->sigma3_boundary == Sigma3Boundary::membrane);
+      if (!on_membrane)
+        throw ConfigError(stages.child_path(i),
+                          "follows a consolidation on a membrane: only a consolidation or a shear stage with \"sigma3_boundary\": \"membrane\" may");
+      const double cell = c ? c->membrane_cell : sh->membrane_cell;
+      const JsonNode node = stages.at(i);
+      if (node.has("membrane_cell") && cell != *membrane_cell)
+        throw ConfigError(node.child_path("membrane_cell"), "the membrane laid on at the consolidation keeps its cells (" +
+                                                                Json(*membrane_cell).dump() + " d50)");
+    } else if (c && c->sigma3_boundary == Sigma3Boundary::membrane) {
+      membrane_cell = c->membrane_cell;
     }
   }
   if (root.has("servo")) {
