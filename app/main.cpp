@@ -7,7 +7,7 @@
 //   granlab band SOURCE -o DIR            the shear band of a run (results.h5) or a CSV
 //   granlab report DIR                    curves, bands and one table for a campaign
 //   granlab calibrate CALIBRATION.json -o DIR   fit, residual, traced effect, error before and after
-//   granlab study DIR -o OUT              the seed study's conclusions point by point (SEED_STUDY.md)
+//   granlab study DIR... -o OUT           the seed study's conclusions point by point (SEED_STUDY.md)
 // Exit status: 0 done, 2 bad input (the message names the JSON path, the file and line,
 // or the option), 3 the run went unstable (the message says what was seen), 1 anything else.
 #include "campaign.hpp"
@@ -124,11 +124,14 @@ int granlab_main(int argc, char** argv, bool mpi) {
   report->add_option("--since", report_opt.band_since, "Band analysis of the increment from this frame");
   report->add_flag("--no-plots", report_no_plots, "Skip the gnuplot pictures");
 
-  std::string study_dir, study_out;
+  std::vector<std::string> study_dirs;
+  std::string study_out;
   bool study_no_plots = false;
   CLI::App* study = app.add_subcommand(
       "study", "Judge the seed study's conclusions from its campaigns (examples/seed_study/): SEED_STUDY.md, study.json, figures/");
-  study->add_option("dir", study_dir, "The study's folder: campaign folders b_sweep, plane_strain, shapes, confinement, constant_volume")
+  study->add_option("dir", study_dirs,
+                    "The study's folders: campaign folders b_sweep, plane_strain, shapes, confinement, constant_volume, "
+                    "of runs or of study records (the first folder's run wins a name)")
       ->required()
       ->check(CLI::ExistingDirectory);
   study->add_option("-o,--output", study_out, "Output folder: SEED_STUDY.md, study.json, figures/")->required();
@@ -257,7 +260,7 @@ int granlab_main(int argc, char** argv, bool mpi) {
     if (study->parsed()) {
       granlab::StudyOptions o;
       o.plots = !study_no_plots;
-      const int n = granlab::write_seed_study(study_dir, study_out, o);
+      const int n = granlab::write_seed_study(study_dirs, study_out, o);
       std::fprintf(stderr, "granlab study: %d conclusion(s) judged -> %s/SEED_STUDY.md\n", n, study_out.c_str());
     }
     if (sim->parsed()) {

@@ -54,7 +54,7 @@ Columns read_shear_rows(const fs::path& file) {
 
 struct StudyRun {
   std::string campaign, name;
-  Json summary, band;
+  Json config, summary, band;
   Columns rows;
   double b_target = NAN, sigma3 = NAN, sphericity = NAN;
   std::string shape;
@@ -112,28 +112,96 @@ void read_band(StudyRun& r) {
   }
 }
 
-std::vector<StudyRun> read_campaign(const fs::path& dir, const std::string& campaign, const StudyOptions& opt) {
-  ReportOptions ro;
-  ro.plots = opt.plots;
-  write_report(dir.string(), ro);  // every complete run's band into RUN/band/, and the campaign's page
-  std::vector<fs::path> dirs;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.is_directory() && fs::exists(e.path() / "summary.json") && fs::exists(e.path() / "band" / "band.json"))
-      dirs.push_back(e.path());
-  std::sort(dirs.begin(), dirs.end());
-  std::vector<StudyRun> runs;
-  for (const fs::path& d : dirs) {
+// A run's record: what the study reads of it (its config, summary, band and the
+// shearing rows of kRecordColumns, at most kRecordRows of them: every k-th and the last),
+// one JSON file that outlives the run folder's machine.
+constexpr const char* kRecordFormat = "granlab study record 1";
+const char* const kRecordColumns[] = {"eps1", "sin_phi", "eps_v", "b", "Zm"};
+constexpr size_t kRecordRows = 600;
+
+Json record_of(const StudyRun& r) {
+  Json rows = Json::object();
+  const auto e = r.rows.find("eps1");
+  const size_t n = e == r.rows.end() ? 0 : e->second.size();
+  const size_t every = std::max<size_t>(1, (n + kRecordRows - 1) / kRecordRows);
+  for (const char* c : kRecordColumns) {
+    const auto it = r.rows.find(c);
+    if (it == r.rows.end()) continue;
+    Json v = Json::array();
+    for (size_t i = 0; i < n; ++i)
+      if (i % every == 0 || i + 1 == n) v.push_back(it->second[i]);
+    rows[c] = v;
+  }
+  return {{"format", kRecordFormat}, {"campaign", r.campaign}, {"run", r.name}, {"config", r.config},
+          {"summary", r.summary}, {"band", r.band}, {"shear_rows", rows}};
+}
+
+bool is_record(const fs::path& f) {
+  if (!fs::is_regular_file(f) || f.extension() != ".json") return false;
+  try {
+    const Json j = read_json_file(f.string());
+    return j.is_object() && j.value("format", "") == kRecordFormat;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+bool is_run_folder(const fs::path& d) {
+  return fs::is_directory(d) && fs::exists(d / "summary.json") && fs::exists(d / "results.h5");
+}
+
+void finish(StudyRun& r) {
+  read_factors(r, r.config);
+  read_band(r);
+}
+
+StudyRun run_from_record(const fs::path& f, const std::string& campaign) {
+  const Json j = read_json_file(f.string());
+  StudyRun r;
+  r.campaign = campaign;
+  r.name = f.stem().string();
+  for (const char* key : {"config", "summary", "band", "shear_rows"})
+    if (!j.contains(key) || !j[key].is_object()) throw ConfigError(f.string(), std::string("a study record without its \"") + key + "\"");
+  r.config = j["config"], r.summary = j["summary"], r.band = j["band"];
+  for (const auto& [column, v] : j["shear_rows"].items()) r.rows[column] = v.get<std::vector<double>>();
+  finish(r);
+  return r;
+}
+
+// A campaign folder of `granlab run` (its runs' bands made by its report) or of study
+// records; `runs` gains those whose name it does not hold yet.
+void read_campaign(const fs::path& dir, const std::string& campaign, const StudyOptions& opt, std::vector<StudyRun>& runs) {
+  auto taken = [&](const std::string& name) {
+    return std::any_of(runs.begin(), runs.end(), [&](const StudyRun& r) { return r.name == name; });
+  };
+  bool any_run = false;
+  for (const auto& e : fs::directory_iterator(dir)) any_run = any_run || is_run_folder(e.path());
+  if (any_run) {
+    ReportOptions ro;
+    ro.plots = opt.plots;
+    write_report(dir.string(), ro);  // every complete run's band into RUN/band/, and the campaign's page
+  }
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(dir)) entries.push_back(e.path());
+  std::sort(entries.begin(), entries.end());
+  for (const fs::path& d : entries) {
+    if (is_record(d)) {
+      if (!taken(d.stem().string())) runs.push_back(run_from_record(d, campaign));
+      continue;
+    }
+    if (!(fs::is_directory(d) && fs::exists(d / "summary.json") && fs::exists(d / "band" / "band.json")) ||
+        taken(d.filename().string()))
+      continue;
     StudyRun r;
     r.campaign = campaign;
     r.name = d.filename().string();
     r.summary = read_json_file((d / "summary.json").string());
     r.band = read_json_file((d / "band" / "band.json").string());
-    read_factors(r, read_json_file((d / "config.json").string()));
+    r.config = read_json_file((d / "config.json").string());
     r.rows = read_shear_rows(d / "macro.csv");
-    read_band(r);
+    finish(r);
     runs.push_back(std::move(r));
   }
-  return runs;
 }
 
 // ---- runs in groups -------------------------------------------------------------------
@@ -587,29 +655,38 @@ std::string md_cell(std::string s) {
 
 }  // namespace
 
-int write_seed_study(const std::string& dir_name, const std::string& out_name, const StudyOptions& opt) {
-  const fs::path dir(dir_name);
-  if (!fs::is_directory(dir)) throw ConfigError(dir_name, "is not a folder");
+int write_seed_study(const std::vector<std::string>& dirs, const std::string& out_name, const StudyOptions& opt) {
   std::map<std::string, std::vector<StudyRun>> campaigns;
   std::vector<std::string> inputs;
-  for (const char* c : kCampaigns) {
-    const fs::path d = dir / c;
-    if (!fs::is_directory(d)) continue;
-    if (!written_by_granlab(d)) throw ConfigError((d).string(), "was not written by granlab: a study campaign is a folder of `granlab run`");
-    inputs.push_back(d.string());
+  std::vector<std::pair<fs::path, std::string>> folders;  // campaign folders in the order given
+  for (const std::string& dir_name : dirs) {
+    const fs::path dir(dir_name);
+    if (!fs::is_directory(dir)) throw ConfigError(dir_name, "is not a folder");
+    bool found = false;
+    for (const char* c : kCampaigns) {
+      const fs::path d = dir / c;
+      if (!fs::is_directory(d)) continue;
+      bool records = !fs::is_empty(d);
+      for (const auto& e : fs::directory_iterator(d)) records = records && is_record(e.path());
+      if (!written_by_granlab(d) && !records)
+        throw ConfigError(d.string(), "was not written by granlab: a study campaign is a folder of `granlab run` or of study records");
+      inputs.push_back(d.string());
+      folders.emplace_back(d, c);
+      found = true;
+    }
+    if (!found)
+      throw ConfigError(dir_name, "holds none of the study's campaign folders (b_sweep, plane_strain, shapes, confinement, constant_volume)");
   }
-  if (inputs.empty())
-    throw ConfigError(dir_name, "holds none of the study's campaign folders (b_sweep, plane_strain, shapes, confinement, constant_volume)");
   const fs::path out = check_output_folder(out_name, inputs);
-  for (const char* c : kCampaigns) {
-    const fs::path d = dir / c;
-    if (!fs::is_directory(d)) continue;
-    // a campaign folder with no complete run yet is a campaign not run; one with runs is
-    // read, and a damaged run in it is an error, not a campaign quietly left out
+  // a campaign folder with no complete run yet is a campaign not run; one with runs is
+  // read, and a damaged run in it is an error, not a campaign quietly left out; of two
+  // runs of one name, the first folder's is read
+  for (const auto& [d, c] : folders) {
     bool any = false;
-    for (const auto& e : fs::directory_iterator(d))
-      any = any || (e.is_directory() && fs::exists(e.path() / "summary.json") && fs::exists(e.path() / "results.h5"));
-    campaigns[c] = any ? read_campaign(d, c, opt) : std::vector<StudyRun>{};
+    for (const auto& e : fs::directory_iterator(d)) any = any || is_run_folder(e.path()) || is_record(e.path());
+    std::vector<StudyRun>& runs = campaigns[c];
+    if (any) read_campaign(d, c, opt, runs);
+    std::sort(runs.begin(), runs.end(), [](const StudyRun& a, const StudyRun& b) { return a.name < b.name; });
   }
 
   const fs::path partial = begin_output(out, "study");
@@ -626,7 +703,9 @@ int write_seed_study(const std::string& dir_name, const std::string& out_name, c
   Json claims = Json::array();
   std::ofstream md(partial / "SEED_STUDY.md");
   md << "# The seed study: the papers' conclusions against granlab\n\n"
-     << "From the campaigns in `" << md_cell(dir_name) << "` (runs per campaign:";
+     << "From the campaigns in";
+  for (size_t i = 0; i < dirs.size(); ++i) md << (i ? ", `" : " `") << md_cell(dirs[i]) << '`';
+  md << " (runs per campaign:";
   for (const auto& [c, runs] : campaigns) md << ' ' << c << ' ' << runs.size() << ',';
   md << " complete runs only). Every number is a median over packing seeds with [its 5-95 % range] and (the runs); "
      << "bands are the detected ones (`granlab band` on each run's total rotation). A trend is judged by its t statistic "
@@ -644,9 +723,16 @@ int write_seed_study(const std::string& dir_name, const std::string& out_name, c
   md << "\n## Figures\n\n";
   for (const auto& e : fs::directory_iterator(partial / "figures"))
     if (e.path().extension() == ".png") md << "![" << e.path().stem().string() << "](figures/" << e.path().filename().string() << ")\n";
-  md << "\nEach campaign's own page, with every run's rotation maps: `" << md_cell(dir_name) << "/CAMPAIGN/report.html`.\n";
+  md << "\nEach campaign's own page, with every run's rotation maps: `DIR/CAMPAIGN/report.html` of the folders of `granlab run`. "
+     << "Every run read is kept as a study record in `records/CAMPAIGN/RUN.json`; a later study reads a folder of them as it "
+     << "reads the runs' own folders.\n";
   md.close();
   std::ofstream(partial / "study.json") << Json{{"claims", claims}, {"groups", s.groups}}.dump(1) << '\n';
+  for (const auto& [c, runs] : campaigns)
+    for (const StudyRun& r : runs) {
+      fs::create_directories(partial / "records" / c);
+      std::ofstream(partial / "records" / c / (r.name + ".json")) << record_of(r).dump(1) << '\n';
+    }
   commit_output(partial, out);
   return judged;
 }

@@ -1,8 +1,9 @@
 // app/study_tool.hpp -- `granlab study DIR -o OUT`: the seed study's conclusions, point
 // by point, from the campaigns of examples/seed_study/ (issue 18, item 6).
 //
-// DIR holds the study's campaign folders, each written by `granlab run` and each
-// optional (a campaign not run yet is reported as not run):
+// `granlab study DIR... -o OUT`: each DIR holds the study's campaign folders, each
+// written by `granlab run` or holding study records (below), and each optional (a
+// campaign not run yet is reported as not run):
 //   b_sweep/          true triaxial at b = 0 ... 1 over packing seeds (its b = 0 runs are
 //                     the conventional triaxial compression, CTC)
 //   plane_strain/     plane strain (PSC) on the same set-up
@@ -25,6 +26,14 @@
 //                   a ratio whose sign agrees but whose size lies outside the published
 //                   range "agrees in sign, not in size"; a campaign not run is "not run".
 //   study.json      the same, with every group's statistics
+//   records/CAMPAIGN/RUN.json  every run read, as a study record: its config, summary
+//                   and band, and its shearing rows of eps1, sin_phi, eps_v, b and Zm
+//                   (at most 600: every k-th and the last). A folder of records is read
+//                   as a campaign folder is, so a study can go on from runs made on
+//                   other machines (examples/seed_study/records/ keeps the seed study's);
+//                   its table is the one the runs' folders give, its median curves those
+//                   of the thinned rows. Of two runs of one name in the DIRs, the first
+//                   DIR's is read.
 //   figures/        each figure's data as CSV and, with gnuplot, as PNG: phi_b (phi_max
 //                   against b with the Lade-Duncan and Matsuoka-Nakai curves calibrated
 //                   at granlab's own b = 0), band_angle_b (with Mohr-Coulomb, Roscoe and
@@ -35,6 +44,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace granlab {
 
@@ -42,8 +52,8 @@ struct StudyOptions {
   bool plots = true;  // run gnuplot (figures and the campaigns' reports)
 };
 
-// Returns the number of conclusions judged (agrees, in sign or whole, or does not); ConfigError when DIR
+// Returns the number of conclusions judged (agrees, in sign or whole, or does not); ConfigError when a DIR
 // holds none of the study's campaigns or OUT may not be written.
-int write_seed_study(const std::string& dir, const std::string& out, const StudyOptions& opt);
+int write_seed_study(const std::vector<std::string>& dirs, const std::string& out, const StudyOptions& opt);
 
 }  // namespace granlab

@@ -47,7 +47,8 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   } campaigns[] = {{"examples/localising_slab_seeds.json", "plane_strain", 8},
                    {"examples/seed_study/b_sweep.json", "b_sweep", 40},
                    {"examples/seed_study/shapes.json", "shapes", 24},
-                   {"examples/seed_study/confinement.json", "confinement", 24}};
+                   {"examples/seed_study/confinement.json", "confinement", 24},
+                   {"examples/seed_study/constant_volume.json", "constant_volume", 8}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
@@ -60,7 +61,7 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
                          Json{{"/specimen/seed", {1, 2}}, {"/stages/2/b", {0.0, 1.0}}},
                          Json{{"/specimen/seed", {1}}, {"/specimen/mix/0/template", {"P1", "P3"}}},
                          Json{{"/specimen/seed", {1}}, {"/stages/1/stress", {1e5, 1e6}}}};
-  for (size_t k = 0; k < 4; ++k) {
+  for (size_t k = 0; k < 4; ++k) {  // constant_volume: not run here
     const fs::path file = root / (std::string(campaigns[k].folder) + ".json");
     std::ofstream(file) << shortened(kSource / campaigns[k].file, sweeps[k]).dump(1);
     const auto r = granlab_cli({"run", "-q", file.string(), "-o", (dir / campaigns[k].folder).string()}, root);
@@ -98,6 +99,25 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   CHECK(t.number(1, "matsuoka_nakai_deg") == Approx(phi0).margin(1e-4));  // Matsuoka-Nakai: phi(1) = phi(0)
   for (const char* f : {"band_angle_b.csv", "curves_b.csv", "psc_b.csv", "zm_shape.csv", "confinement.csv"})
     CHECK(fs::exists(dir / "study" / "figures" / f));
+
+  // every run read is kept as a record; a folder of records alone gives the same verdicts,
+  // and beside the run folders it adds no run twice
+  CHECK(fs::exists(dir / "study" / "records" / "b_sweep" / "seed=1_b=0.0.json"));
+  fs::copy(dir / "study" / "records", root / "records", fs::copy_options::recursive);
+  const auto rr = granlab_cli({"study", (root / "records").string(), "-o", (root / "from_records").string(), "--no-plots"}, root);
+  INFO(rr.err);
+  REQUIRE(rr.status == 0);
+  const Json again = read_json_file((root / "from_records" / "study.json").string());
+  CHECK(again["claims"] == study["claims"]);
+  const auto both = granlab_cli({"study", dir.string(), (root / "records").string(), "-o", (root / "both").string(), "--no-plots"}, root);
+  REQUIRE(both.status == 0);
+  CHECK(read_json_file((root / "both" / "study.json").string())["claims"] == study["claims"]);
+  // a record folder with something else in it is not a study's
+  std::ofstream(root / "records" / "b_sweep" / "notes.txt") << "a user's notes\n";
+  const auto nr = granlab_cli({"study", (root / "records").string(), "-o", (root / "s4").string(), "--no-plots"}, root);
+  CHECK(nr.status == 2);
+  CHECK(nr.err.find("not written by granlab") != std::string::npos);
+  CHECK_FALSE(fs::exists(root / "s4"));
 
   // again: the study granlab wrote is replaced
   CHECK(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);

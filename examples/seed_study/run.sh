@@ -8,11 +8,16 @@
 #   b_sweep/       examples/seed_study/b_sweep.json          b = 0, 0.25, 0.5, 0.75, 1
 #   shapes/        examples/seed_study/shapes.json           P1 / P2 / P3 at e0 0.78, b = 0.5
 #   confinement/   examples/seed_study/confinement.json      sigma3 100 / 500 / 1000 kPa, Hertz-Mindlin
-# and after every seed `granlab study OUT -o OUT/study`, which writes
-# OUT/study/SEED_STUDY.md (the papers' conclusions against granlab, point by point),
-# study.json and figures/ (CSV and PNG), and each campaign's report.html.
-# Cost: about an hour per run on one core of a 2-core machine, 13 runs per seed
-# (the b sweep's five share one preparation): about 100 run-hours for eight seeds.
+#   constant_volume/ examples/seed_study/constant_volume.json seed 001's constant-volume plane strain
+# and after every seed `granlab study OUT examples/seed_study/records -o OUT/study`, which
+# writes OUT/study/SEED_STUDY.md (the papers' conclusions against granlab, point by
+# point), study.json, figures/ (CSV and PNG) and each campaign's report.html, from the
+# runs here and the records of runs made before (on other machines too; a run here wins
+# its name); the records of every run read then go back to examples/seed_study/records/,
+# so that the study outlives the run folders (commit them).
+# Cost: 7-10 min per run on one core of a 2-core machine alone (longer beside another),
+# 13 runs per seed (the b sweep's five share one preparation): about 15-20 run-hours for
+# eight seeds.
 # Stopped (Ctrl-C, SIGTERM), it keeps its checkpoints; run it again to continue.
 #
 # How: bash examples/seed_study/run.sh [BUILD_DIR] [OUT_DIR]     (default build, runs/seed_study)
@@ -22,12 +27,18 @@ cd "$(dirname "$0")/../.."
 build=${1:-build}
 out=${2:-runs/seed_study}
 seeds=${SEEDS:-1 2 3 4 5 6 7 8}
+records=examples/seed_study/records
 mkdir -p "$out"
 for s in $seeds; do
   "$build/granlab" run examples/localising_slab_seeds.json -o "$out/plane_strain" --only "seed=$s"
   "$build/granlab" run examples/seed_study/b_sweep.json -o "$out/b_sweep" --only "seed=${s}_*"
   "$build/granlab" run examples/seed_study/shapes.json -o "$out/shapes" --only "*_seed=$s"
   "$build/granlab" run examples/seed_study/confinement.json -o "$out/confinement" --only "seed=${s}_*"
-  "$build/granlab" study "$out" -o "$out/study"
+  "$build/granlab" run examples/seed_study/constant_volume.json -o "$out/constant_volume" --only "seed=$s"
+  inputs=("$out")
+  compgen -G "$records/*/*.json" > /dev/null && inputs+=("$records")
+  "$build/granlab" study "${inputs[@]}" -o "$out/study"
+  mkdir -p "$records"
+  cp -R "$out/study/records/." "$records/"
 done
 echo "seed study: $out/study/SEED_STUDY.md"
