@@ -12,14 +12,25 @@
 // current extent of the other two axes (cells of about `cell` m, their number fixed when
 // the membrane is laid on). Of the sub-spheres whose outline, seen along the axis,
 // overlaps a cell, the one whose top (centre + radius along the outward normal) stands
-// furthest out is the one the membrane rests on there; it takes the cell's share
-// p L_a L_b / n_hit as a force along the inward normal at its top, through its own
-// centre (no torque about it; about the clump's centroid, the lever of the sub-sphere's
-// offset): a World::PointLoad, which the Love-Weber stress counts as a wall contact.
-// n_hit counts the cells some sub-sphere covers, so the face always takes p L_a L_b.
+// furthest out, t_max, is the one the membrane rests on there. The cell's share
+// p L_a L_b / n_hit goes to the sub-spheres whose tops lie within `drape` of t_max, in
+// proportion to t - (t_max - drape), as a force along the inward normal at each one's
+// top, through its own centre (no torque about it; about the clump's centroid, the lever
+// of the sub-sphere's offset): World::PointLoads, which the Love-Weber stress counts as
+// wall contacts. n_hit counts the cells some sub-sphere covers, so the face always takes
+// p L_a L_b. The drape (a rubber membrane lies on the grains just behind the outermost
+// one too) makes the loads continuous in the grains' positions: a cell whose whole load
+// jumped to whichever grain stood out furthest made the two grains of a near tie trade
+// it back and forth (the one unloaded springs out past the other), an agitation that
+// kept the unbalanced force index near 0.05 and the neighbour list rebuilding every 60
+// steps in a specimen at rest (600 clumps consolidated on the membrane; with the loads
+// frozen on their grains it settled below 0.01 in 22,000 steps). drape = 0.05 of the
+// largest sub-sphere radius by default: above the spring-out d / kappa down to kappa
+// of about 40, small against the grains.
 //
-// The resting sub-spheres are found again after each neighbour rebuild (between two, no
-// sub-sphere moves half a skin) and their tops followed at every step.
+// The candidate sub-spheres of each cell (tops within drape + skin of t_max) are found
+// again after each neighbour rebuild (between two, no sub-sphere moves half a skin, so
+// none outside them comes within drape of the top) and their tops followed at every step.
 //
 // Measurement: the membrane's mean surface on each face is the mean over the covered
 // cells of their resting sub-sphere's top. The axis's two walls, made inactive, follow
@@ -40,8 +51,9 @@ namespace granlab {
 
 class PressureMembrane {
  public:
-  // Takes over the two walls of `axis` (inactive from the next step on); `cell` in m.
-  PressureMembrane(World& w, const WallBox& box, int axis, double cell);
+  // Takes over the two walls of `axis` (inactive from the next step on); `cell` in m;
+  // `drape` in m (0: 0.05 of the largest sub-sphere radius).
+  PressureMembrane(World& w, const WallBox& box, int axis, double cell, double drape = 0);
   // Sets World::point_loads for the next step at pressure p (Pa) and moves the axis's
   // walls with the mean surfaces. Call before each step.
   void apply(World& w, const WallBox& box, double pressure);
@@ -59,8 +71,11 @@ class PressureMembrane {
   std::array<int, 2> n_;   // cells along a_ and b_
   std::array<double, 2> offset_{0, 0};  // wall position minus mean surface, per face, when laid on
   std::array<int, 2> hits_{0, 0};
-  std::vector<int> owner_;      // per face and cell: its sub-sphere (-1: none yet)
-  std::vector<double> top_;     // per face and cell: the owner's outermost point
+  std::vector<int> owner_;      // per face and cell: its outermost sub-sphere (-1: none yet)
+  std::vector<double> top_;     // per face and cell: the outermost point t_max
+  std::vector<int> cand_start_; // per face and cell: its candidates cand_[start, next start)
+  std::vector<int> cand_;       // sub-spheres, the owner at the rebuild first, then by index
+  double drape_ = 0;            // m
   std::vector<int> open_;       // owner_ after the first pass of find_owners
   double r_max_ = 0;            // m, the largest sub-sphere radius
   uint64_t owners_rebuild_ = 0; // World::rebuild_count when the owners were found
@@ -68,6 +83,11 @@ class PressureMembrane {
   // walls' current positions are skipped unless a cell has no hit without them (a
   // second pass over every sub then serves those cells)
   void find_owners(const World& w, const WallBox& box, double depth);
+  // each cell's candidates: its owner and the subs within `depth` whose tops lie within
+  // `window` of the cell's top
+  void find_candidates(const World& w, const WallBox& box, double depth, double window);
+  template <class F>
+  void for_cells_of(const World& w, const WallBox& box, int s, F&& cell) const;
   std::array<double, 2> mean_surface() const;
   size_t per_face() const { return static_cast<size_t>(n_[0]) * n_[1]; }
 };

@@ -98,6 +98,53 @@ TEST_CASE("a membrane loads the outermost grain of each cell with p A / n at its
   CHECK(down == Approx(-p * 16e-6).epsilon(1e-12));
 }
 
+TEST_CASE("a membrane drapes over the tops within its drape of the outermost, in proportion to their height above its foot",
+          "[membrane]") {
+  // two spheres of 1 mm side by side under one 4 x 2 mm cell, the second raised by h
+  auto loads = [](double h) {
+    World w;
+    const int mat = w.add_material(test::linear_grain(1e5, 1e5, 0.5, 0));
+    const int wall = w.add_material(test::rigid_wall(ContactModel::linear, 0));
+    const int t = w.add_template(test::sphere_template(1e-3));
+    w.add_body(t, mat, Vec3(1e-3, 1e-3, 1e-3), Quat::Identity());
+    w.add_body(t, mat, Vec3(3e-3, 1e-3, 1e-3 + h), Quat::Identity());
+    const double hi[3] = {4e-3, 2e-3, 2e-3 + h};
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        Wall x;
+        x.axis = axis;
+        x.side = side;
+        x.position = side == 0 ? 0 : hi[axis];
+        x.material = wall;
+        w.add_wall(x);
+      }
+    w.settings.dt = 1e-7;
+    w.finalize();
+    const WallBox box = find_wall_box(w);
+    PressureMembrane m(w, box, 2, 4e-3, 1e-4);  // one cell per face; drape 0.1 mm
+    m.apply(w, box, 1e5);
+    std::array<double, 2> down{0, 0};  // the max face's load on each sphere
+    for (const PointLoad& l : w.point_loads)
+      if (l.force.z() < 0) down[l.body] -= l.force.z();
+    return down;
+  };
+  const double total = 1e5 * 8e-6;  // p L_x L_y
+  // h = 0.05 mm: tops 0.05 and 0.1 mm above the foot (t_max - drape): 1/3 and 2/3
+  const auto a = loads(5e-5);
+  CHECK(a[0] == Approx(total / 3).epsilon(1e-9));
+  CHECK(a[1] == Approx(2 * total / 3).epsilon(1e-9));
+  // past the drape the outermost takes it all
+  const auto b = loads(1.5e-4);
+  CHECK(b[0] == 0);
+  CHECK(b[1] == Approx(total).epsilon(1e-12));
+  // continuous through the tie: at h = 0 they share it equally, and just either side of
+  // it the shares move by no more than the change of h over the drape
+  const auto tie = loads(0), above = loads(1e-7), below = loads(-1e-7);
+  CHECK(tie[0] == Approx(total / 2).epsilon(1e-12));
+  CHECK(std::abs(above[1] - tie[1]) < 2e-3 * total);
+  CHECK(std::abs(below[1] - tie[1]) < 2e-3 * total);
+}
+
 TEST_CASE("a membrane cell whose outermost grain lies deep behind the face still finds it", "[membrane]") {
   // two columns of 1 mm spheres side by side in x, in a box 4 mm x 2 mm x 10 mm: column A
   // is five spheres tall (top at 10 mm), column B one sphere (top at 2 mm), 8 mm behind
