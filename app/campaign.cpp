@@ -84,11 +84,13 @@ std::string preparation_key(const CampaignRun& r) {
 // `in_process`, else one forked process each (always forked when the campaign forks at
 // all: a process forked after its parent ran OpenMP threads can hang in them). A SIGTERM or SIGINT to the runner is passed on to its
 // processes, which stop with a checkpoint; the runner waits for them and starts no more.
-// Returns the worst status.
+// A task that was stopped (kInterruptedStatus: the signal reached its run, or its
+// process alone) also ends the campaign: no task starts after it. Returns the worst status.
 int run_pool(const std::vector<std::function<int()>>& tasks, int jobs, bool in_process, std::atomic<int>* active) {
   int status = 0;
   if (in_process) {
-    for (const auto& t : tasks) status = std::max(status, t());
+    for (const auto& t : tasks)
+      if ((status = std::max(status, t())) >= kInterruptedStatus) break;
     return status;
   }
   size_t next = 0;
@@ -103,12 +105,13 @@ int run_pool(const std::vector<std::function<int()>>& tasks, int jobs, bool in_p
   sigaction(SIGTERM, &a, &old_term);
   sigaction(SIGINT, &a, &old_int);
   bool passed_on = false;
-  while ((next < tasks.size() && runner_stop.load() == 0) || running > 0) {
+  auto may_start = [&] { return next < tasks.size() && runner_stop.load() == 0 && status < kInterruptedStatus; };
+  while (may_start() || running > 0) {
     if (runner_stop.load() != 0 && !passed_on) {
       for (pid_t c : children) kill(c, SIGTERM);
       passed_on = true;
     }
-    while (running < jobs && next < tasks.size() && runner_stop.load() == 0) {
+    while (running < jobs && may_start()) {
       const std::function<int()>& task = tasks[next++];
       active->fetch_add(1);
       const pid_t pid = fork();

@@ -203,6 +203,29 @@ TEST_CASE("a stop signal leaves a checkpoint and exit 130, and a changed config 
   CHECK(fs::exists(d / "out" / "run" / "summary.json"));
 }
 
+TEST_CASE("a stop signal ends the whole campaign: no run starts after the one it stopped, on one job or two",
+          "[checkpoint][campaign]") {
+  for (const char* jobs : {"1", "2"}) {
+    INFO("jobs " << jobs);
+    const fs::path d = test::scratch("checkpoint", std::string("stop_campaign_") + jobs);
+    Json c = checkpointed_run(1000000);
+    c["sweep"] = {{"/specimen/seed", {5, 6, 7}}};
+    std::ofstream(d / "run.json") << c.dump(2);
+    const pid_t pid = test::start_granlab({"run", "-q", "-j", jobs, "run.json", "-o", "out"}, d, d / "err.txt");
+    for (int k = 0; k < 600 && !fs::exists(d / "out" / "seed=5.partial" / "frames" / "000000.h5"); ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    kill(pid, SIGTERM);
+    const test::CliResult stopped = test::wait_granlab(pid, d / "err.txt");
+    INFO(stopped.err);
+    CHECK(stopped.status == 130);
+    CHECK(fs::exists(d / "out" / "seed=5.partial" / "checkpoint.bin"));
+    // seed 7 waits behind seeds 5 and 6 (one job) or behind both (two): never started
+    CHECK_FALSE(fs::exists(d / "out" / "seed=7.partial"));
+    CHECK_FALSE(fs::exists(d / "out" / "seed=7"));
+    if (std::string(jobs) == "1") CHECK_FALSE(fs::exists(d / "out" / "seed=6.partial"));
+  }
+}
+
 TEST_CASE("runs that differ only in their shear stage prepare once and give the bytes of runs that prepared alone",
           "[checkpoint][campaign]") {
   const fs::path d = test::scratch("checkpoint", "shared");
