@@ -13,12 +13,26 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 using namespace granlab;
 using granlab::test::small_run;
 
 namespace {
+
+// Six walls of `material` bounding [0, hi] on each axis.
+void add_box_walls(World& w, int material, const std::array<double, 3>& hi) {
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      Wall x;
+      x.axis = axis;
+      x.side = side;
+      x.position = side == 0 ? 0 : hi[axis];
+      x.material = material;
+      w.add_wall(x);
+    }
+}
 
 // Eight spheres of radius 1 mm at x, y, z in {1, 3} mm, in a box of six walls at 0 and
 // 4 mm: each just touches its neighbours and the walls.
@@ -32,15 +46,7 @@ struct EightSpheres {
     for (double z : {1e-3, 3e-3})
       for (double y : {1e-3, 3e-3})
         for (double x : {1e-3, 3e-3}) w.add_body(t, mat, Vec3(x, y, z), Quat::Identity());
-    for (int axis = 0; axis < 3; ++axis)
-      for (int side = 0; side < 2; ++side) {
-        Wall x;
-        x.axis = axis;
-        x.side = side;
-        x.position = side == 0 ? 0 : 4e-3;
-        x.material = wall;
-        w.add_wall(x);
-      }
+    add_box_walls(w, wall, {4e-3, 4e-3, 4e-3});
     w.settings.dt = 1e-7;
     w.finalize();
     box = find_wall_box(w);
@@ -108,16 +114,7 @@ TEST_CASE("a membrane drapes over the tops within its drape of the outermost, in
     const int t = w.add_template(test::sphere_template(1e-3));
     w.add_body(t, mat, Vec3(1e-3, 1e-3, 1e-3), Quat::Identity());
     w.add_body(t, mat, Vec3(3e-3, 1e-3, 1e-3 + h), Quat::Identity());
-    const double hi[3] = {4e-3, 2e-3, 2e-3 + h};
-    for (int axis = 0; axis < 3; ++axis)
-      for (int side = 0; side < 2; ++side) {
-        Wall x;
-        x.axis = axis;
-        x.side = side;
-        x.position = side == 0 ? 0 : hi[axis];
-        x.material = wall;
-        w.add_wall(x);
-      }
+    add_box_walls(w, wall, {4e-3, 2e-3, 2e-3 + h});
     w.settings.dt = 1e-7;
     w.finalize();
     const WallBox box = find_wall_box(w);
@@ -155,16 +152,7 @@ TEST_CASE("a membrane cell whose outermost grain lies deep behind the face still
   const int t = w.add_template(test::sphere_template(1e-3));
   for (double z : {1e-3, 3e-3, 5e-3, 7e-3, 9e-3}) w.add_body(t, mat, Vec3(1e-3, 1e-3, z), Quat::Identity());
   const int lone = w.add_body(t, mat, Vec3(3e-3, 1e-3, 1e-3), Quat::Identity());
-  const double hi[3] = {4e-3, 2e-3, 10e-3};
-  for (int axis = 0; axis < 3; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      Wall x;
-      x.axis = axis;
-      x.side = side;
-      x.position = side == 0 ? 0 : hi[axis];
-      x.material = wall;
-      w.add_wall(x);
-    }
+  add_box_walls(w, wall, {4e-3, 2e-3, 10e-3});
   w.settings.dt = 1e-7;
   w.finalize();
   const WallBox box = find_wall_box(w);
