@@ -2,6 +2,9 @@
 
 #include "stages.hpp"
 
+#include <stdexcept>
+#include <string>
+
 namespace granlab {
 
 RunSummary run_from(Bench& bench, bool resumed) {
@@ -26,7 +29,28 @@ RunSummary run_from(Bench& bench, bool resumed) {
   return sum;
 }
 
+namespace {
+
+// A membrane laid on at a consolidation stays to the end of the run (Bench::membrane):
+// every stage after it must load the specimen through it.
+void check_membrane_stages(const RunDef& def) {
+  bool laid = false;
+  for (size_t i = 0; i < def.stages.size(); ++i) {
+    const auto* c = std::get_if<ConsolidationDef>(&def.stages[i]);
+    const auto* sh = std::get_if<ShearDef>(&def.stages[i]);
+    const bool on = (c && c->sigma3_boundary == Sigma3Boundary::membrane) ||
+                    (sh && sh->sigma3_boundary == Sigma3Boundary::membrane);
+    if (laid && !on)
+      throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
+                                  ") follows a consolidation on a membrane: only a consolidation or a shear stage on the membrane may");
+    laid = laid || (c && on);
+  }
+}
+
+}  // namespace
+
 RunSummary run_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb) {
+  check_membrane_stages(def);
   Bench bench(def, sp, cb);
   return run_from(bench, false);
 }

@@ -330,6 +330,11 @@ TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure 
   // agree to within the difference of two consolidated states
   CHECK(std::abs(mean(me) / mean(re) - 1) < 0.2);
   CHECK(std::abs(me.sin_phi - re.sin_phi) < 0.03);
+  // the lab refuses a stage after the membrane's consolidation that would not use it
+  RunDef on_walls = def;
+  std::get<ShearDef>(on_walls.stages[3]).sigma3_boundary = Sigma3Boundary::walls;
+  Specimen none = build_specimen(on_walls);
+  CHECK_THROWS_WITH(run_stages(on_walls, none, {}), Catch::Contains("stage 3 (shear constant_volume) follows a consolidation on a membrane"));
   // the same bits on one thread
   const Result m1 = run(def, 1);
   REQUIRE(m1.shear.size() == m.shear.size());
