@@ -60,8 +60,9 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   const Json sweeps[] = {Json{{"/specimen/seed", {1, 2}}},
                          Json{{"/specimen/seed", {1, 2}}, {"/stages/2/b", {0.0, 1.0}}},
                          Json{{"/specimen/seed", {1}}, {"/specimen/mix/0/template", {"P1", "P3"}}},
-                         Json{{"/specimen/seed", {1}}, {"/stages/1/stress", {1e5, 1e6}}}};
-  for (size_t k = 0; k < 4; ++k) {  // constant_volume: not run here
+                         Json{{"/specimen/seed", {1}}, {"/stages/1/stress", {1e5, 1e6}}},
+                         Json{{"/specimen/seed", {1}}}};
+  for (size_t k = 0; k < 5; ++k) {
     const fs::path file = root / (std::string(campaigns[k].folder) + ".json");
     std::ofstream(file) << shortened(kSource / campaigns[k].file, sweeps[k]).dump(1);
     const auto r = granlab_cli({"run", "-q", file.string(), "-o", (dir / campaigns[k].folder).string()}, root);
@@ -85,7 +86,9 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
     CHECK_FALSE(c["why"].get<std::string>().empty());
     not_run += c["verdict"] == "not run";
   }
-  CHECK(not_run == 1);  // seed 001's constant-volume campaign, the only one not run
+  CHECK(not_run == 0);
+  // seed 001's constant volume: judged from its one run
+  CHECK(study["claims"][20]["verdict"] != "not run");
   // two seeds at b = 0 and 1: the rise to an interior peak cannot be tested, and says why
   CHECK(study["claims"][0]["verdict"] == "not tested");
   // phi(b) with the criteria calibrated at granlab's own b = 0
@@ -122,6 +125,7 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   // again: the study granlab wrote is replaced
   CHECK(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
   // a campaign folder with no run yet is a campaign not run
+  fs::remove_all(dir / "constant_volume");
   open_collection_folder(dir / "constant_volume", "campaign");  // as `granlab run` starts one
   REQUIRE(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
   CHECK(read_json_file((dir / "study" / "study.json").string())["claims"][20]["verdict"] == "not run");
