@@ -69,6 +69,9 @@ class Laboratory {
     copt_.threads = opt.threads;
     copt_.jobs = opt.jobs;
     copt_.log_runs = false;
+    // each test's specimen is prepared once, for every evaluation whose model changes only
+    // its shear stage (a fitted shear-stage friction): DIR/runs/.prepared
+    copt_.keep_preparations = true;
     runner_ = opt.runner ? opt.runner : CampaignRunner(run_campaign);
   }
 

@@ -256,7 +256,7 @@ std::vector<size_t> shared_preparations(const std::vector<CampaignRun>& runs, co
   for (const CampaignRun& r : runs) all.push_back(&r);
   std::vector<size_t> leaders;
   for (const auto& [key, members] : preparation_groups(runs_to_do(all, dir, opt, false), opt))
-    if (members.size() >= 2 && !fs::exists(fs::path(dir) / ".prepared" / key / kPreparedFile))
+    if ((members.size() >= 2 || opt.keep_preparations) && !fs::exists(fs::path(dir) / ".prepared" / key / kPreparedFile))
       leaders.push_back(static_cast<size_t>(members.front() - runs.data()));
   std::sort(leaders.begin(), leaders.end());
   return leaders;
@@ -339,7 +339,8 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     const PreparedSpecimen p{(prepared_root / key).string(), key};
     const bool there = fs::exists(fs::path(p.dir) / kPreparedFile);
     // one run alone prepares its own, unless an earlier campaign here left its specimen
-    if ((members.size() < 2 || task_mode) && !there) continue;
+    // or later ones are to start from it
+    if (((members.size() < 2 && !opt.keep_preparations) || task_mode) && !there) continue;
     for (const CampaignRun* r : members) prepared[r] = p;
     if (there) continue;
     const CampaignRun* first = members.front();

@@ -40,6 +40,9 @@ struct CampaignOptions {
   bool timers = false;     // print each run's time per phase of the step
   bool log_runs = true;    // a line per run done or skipped (a calibration prints its own)
   bool share_preparation = true;  // runs that differ only in their shear stage prepare once
+  // a run alone prepares into DIR/.prepared too, for later campaigns in DIR to start from
+  // (a calibration's evaluations: only the shear stage differs between them)
+  bool keep_preparations = false;
   // >= 0: run only the run with this index in the campaign's order (a Slurm array task,
   // app/slurm.hpp): DIR held by a shared lock and the run by its own, so that the
   // array's tasks write one campaign folder side by side; its own preparation, or the
@@ -61,8 +64,8 @@ using CampaignRunner = std::function<int(const std::vector<CampaignRun>&, const 
                                          const CampaignOptions&)>;
 
 // For runners whose runs are tasks (MPI ranks): the runs (indices, ascending) that each
-// prepare a specimen which two or more of the runs not complete in DIR would share and
-// which DIR/.prepared/ does not hold yet. prepare_shared makes one of them there, as
+// prepare a specimen which two or more of the runs not complete in DIR would share (or
+// one, with keep_preparations) and which DIR/.prepared/ does not hold yet. prepare_shared makes one of them there, as
 // run_campaign does before the runs that share it; a task then starts from it. Returns
 // 0, or 1 with the reason printed.
 std::vector<size_t> shared_preparations(const std::vector<CampaignRun>& runs, const std::string& dir,

@@ -114,6 +114,11 @@ struct ShearDef {
   // (lab/shear.hpp), p = K (err + beta sum of err), K = volume_gain kn_max / d50
   double volume_gain = 1.0;
   double volume_integral = 1e-2;  // beta, per step
+  // the grains' friction while shearing (empty: the material's), the walls' unchanged: a
+  // specimen prepared at one friction and sheared at another, as YADE's triaxial scripts
+  // do; the preparation then does not depend on it (a calibration fitting it shares
+  // each test's specimen between its evaluations)
+  std::optional<double> friction;
 
   // b held by the servo on the true triaxial paths
   double b_target() const {

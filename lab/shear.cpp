@@ -14,6 +14,16 @@ namespace {
 
 double degrees(double radians) { return radians * 180 / std::numbers::pi; }
 
+// Sets the friction of every pair of materials that no wall carries (the grains' pairs).
+void set_grain_friction(World& w, double mu) {
+  const size_t nm = w.materials.size();
+  std::vector<bool> wall(nm, false);
+  for (const Wall& x : w.walls) wall[static_cast<size_t>(x.material)] = true;
+  for (size_t a = 0; a < nm; ++a)
+    for (size_t b = 0; b < nm; ++b)
+      if (!wall[a] && !wall[b]) w.pair_params[a * nm + b].friction = mu;
+}
+
 // The dilatancy angle is taken over axial strain increments of at least this (0.5 %):
 // between single records it is the rattle of the wall readings.
 constexpr double kDilatancyBase = 0.005;
@@ -60,6 +70,10 @@ void run_stage(Bench& bench, const ShearDef& s) {
     if (s.sigma3_boundary == Sigma3Boundary::membrane) {
       if (!bench.membrane) bench.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
       bench.membrane->apply(w, box, st.sigma3);
+    }
+    if (s.friction) {
+      st.saved_params = w.pair_params;
+      set_grain_friction(w, *s.friction);
     }
     bench.ref = reference_box(w, box);
     sum.e0 = void_ratio(w, box, sp.solid_volume);
@@ -181,6 +195,7 @@ void run_stage(Bench& bench, const ShearDef& s) {
     bench.pause(n + 1);
   }
   for (Wall& x : w.walls) x.velocity = 0;
+  if (s.friction) w.pair_params = st.saved_params;
   MacroState last = measure_macro(w, box, ref, sp.solid_volume, rate, sp.d50, rho);
   if (st.sig_count > 0) set_wall_stresses(last, st.sig_sum / st.sig_count, rate, sp.d50, rho);
   st.rows.push_back(last);

@@ -1,6 +1,7 @@
 // Checkpoint and restart (app/run_folder.hpp, lab/checkpoint.hpp): a world saved and
 // loaded steps on bit for bit; a run killed at random moments resumes to the bytes of
 // one never interrupted, on 1 and 2 threads; a stop signal leaves a checkpoint.
+#include "app/campaign.hpp"
 #include "cli.hpp"
 #include "engine/state_io.hpp"
 #include "lab/run.hpp"
@@ -254,4 +255,58 @@ TEST_CASE("runs that differ only in their shear stage prepare once and give the 
     CHECK(datasets(a / "results.h5") == datasets(b / "results.h5"));
   }
   CHECK(test::read_text(d / "shared" / "b=0.25" / "macro.csv") != test::read_text(d / "shared" / "b=0.75" / "macro.csv"));
+}
+
+TEST_CASE("a shear stage's own friction leaves the preparation alone: a kept preparation serves a later campaign, "
+          "to the bytes of runs that prepared their own",
+          "[checkpoint][campaign]") {
+  // what a calibration fitting the shearing's friction does between its evaluations
+  const fs::path d = test::scratch("checkpoint", "kept");
+  Json c = test::small_run(R"({"type": "shear", "path": "triaxial_compression", "axial_strain": 0.03})");
+  c["output"]["frames"] = 1;
+  c["stages"][3]["friction"] = 0.5;
+  auto campaign = [&](double mu) {
+    Json x = c;
+    x["sweep"] = {{"/stages/3/friction", {mu}}};
+    return x;
+  };
+  auto run = [&](double mu, const fs::path& dir, bool keep) {
+    CampaignOptions opt;
+    opt.log_runs = false;
+    opt.jobs = 1;
+    opt.keep_preparations = keep;
+    const Json x = campaign(mu);
+    REQUIRE(run_campaign(expand_campaign(x), x, dir.string(), opt) == 0);
+  };
+  auto prepared = [](const fs::path& dir) {
+    size_t n = 0;
+    if (fs::exists(dir / ".prepared"))
+      for (const auto& e : fs::directory_iterator(dir / ".prepared")) n += e.is_directory();
+    return n;
+  };
+  run(0.2, d / "kept", true);
+  CHECK(prepared(d / "kept") == 1);
+  run(0.6, d / "kept", true);
+  CHECK(prepared(d / "kept") == 1);  // the second campaign prepared nothing
+  run(0.2, d / "alone", false);
+  run(0.6, d / "alone", false);
+  CHECK(prepared(d / "alone") == 0);
+  for (const char* name : {"friction=0.2", "friction=0.6"}) {
+    INFO(name);
+    const fs::path a = d / "kept" / name, b = d / "alone" / name;
+    CHECK(test::read_text(a / "macro.csv") == test::read_text(b / "macro.csv"));
+    CHECK(summary_less_timings(a) == summary_less_timings(b));
+  }
+  // the records before the shearing are the same specimen's; the shearing is not
+  const std::string lo = test::read_text(d / "alone" / "friction=0.2" / "macro.csv");
+  const std::string hi = test::read_text(d / "alone" / "friction=0.6" / "macro.csv");
+  const size_t shear = lo.find(",shear");
+  REQUIRE(shear != std::string::npos);
+  CHECK(lo.substr(0, shear) == hi.substr(0, shear));
+  // and the friction acts while shearing: spheres' peak friction angle rises with mu
+  // (21 to 27 deg from mu 0.3 to 0.6 on this specimen to 5 %, CALIBRATION.md)
+  const Json s_lo = read_json_file((d / "alone" / "friction=0.2" / "summary.json").string());
+  const Json s_hi = read_json_file((d / "alone" / "friction=0.6" / "summary.json").string());
+  CHECK(s_lo.at("e0") == s_hi.at("e0"));
+  CHECK(s_hi.at("phi_max_deg").get<double>() > s_lo.at("phi_max_deg").get<double>() + 2);  // 21.6 against 17.6
 }

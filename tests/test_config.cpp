@@ -81,6 +81,11 @@ TEST_CASE("the lab tests' run reads from its config as the defs the tests build"
   CHECK(tc == test::small_run_def(test::shear_def(ShearPath::triaxial_compression, 0.05)));
   CHECK(stage_label(tc.stages.back()) == "shear triaxial_compression");
   CHECK(stage_label(b.stages.back()) == "shear true_triaxial b=0.5");
+  // a shear stage's own friction: read, and refused out of range with its path
+  const RunDef f = read_run(test::small_run(R"({"type": "shear", "friction": 0.3, "axial_strain": 0.02})"));
+  CHECK(std::get<ShearDef>(f.stages.back()).friction == std::optional<double>(0.3));
+  CHECK_FALSE(std::get<ShearDef>(b.stages.back()).friction);
+  CHECK(error_of([] { read_run(test::small_run(R"({"type": "shear", "friction": -0.1})")); }).find("/stages/3/friction") == 0);
 }
 
 TEST_CASE("global damping and the time step: one reader each, one default each", "[config]") {

@@ -172,7 +172,7 @@ ConsolidationDef read_consolidation(const JsonNode& n) {
 ShearDef read_shear(const JsonNode& n) {
   n.allow_only({"type", "path", "b", "plane_strain", "sigma2", "sigma3", "strain_rate", "inertial_number",
                 "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell", "volume_gain",
-                "volume_integral"});
+                "volume_integral", "friction"});
   ShearDef s;
   static const ShearPath paths[] = {ShearPath::true_triaxial, ShearPath::triaxial_compression,
                                     ShearPath::triaxial_extension, ShearPath::plane_strain,
@@ -208,6 +208,7 @@ ShearDef read_shear(const JsonNode& n) {
   s.rate = read_rate(n);
   s.axial_strain = n.number_in("axial_strain", s.axial_strain, 0, 0.9, true);
   s.max_steps = max_steps(n, s.max_steps);
+  s.friction = optional_number(n, "friction", 0, 10);
   return s;
 }
 

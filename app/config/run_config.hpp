@@ -47,7 +47,8 @@
 //    bool) | "lateral_stress" (with "sigma2", "sigma3"),
 //    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N,
 //    "sigma3_boundary": "walls" | "membrane", "membrane_cell": 0.5 (d50),
-//    "volume_gain": 1, "volume_integral": 1e-2 (constant volume on a membrane)}
+//    "volume_gain": 1, "volume_integral": 1e-2 (constant volume on a membrane),
+//    "friction": mu of the grains while shearing (the material's; the walls keep theirs)}
 // The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given:
 // with its two rigid walls under the servo ("walls", the default), or as a cell pressure
 // on a flexible membrane that replaces them ("membrane", lab/membrane.hpp, with
