@@ -61,6 +61,17 @@ inline TriaxialCurve read_shear_curve(const fs::path& run) {
   return c;
 }
 
+// Whether every declared parameter points into the model's shear stage (its last stage):
+// then the fit's evaluations differ from each other only in their shearing.
+inline bool declared_in_shear_stage(const CalibrationDef& def) {
+  const Json& stages = def.campaign.value("stages", Json::array());
+  if (!stages.is_array() || stages.empty() || def.declared.empty()) return false;
+  const std::string shear = "/stages/" + std::to_string(stages.size() - 1) + "/";
+  for (const PointerParameter& p : def.declared)
+    if (p.pointer.rfind(shear, 0) != 0) return false;
+  return true;
+}
+
 class Laboratory {
  public:
   Laboratory(const CalibrationDef& def, const std::map<std::string, MeasuredTest>& data, const fs::path& dir,
@@ -70,8 +81,10 @@ class Laboratory {
     copt_.jobs = opt.jobs;
     copt_.log_runs = false;
     // each test's specimen is prepared once, for every evaluation whose model changes only
-    // its shear stage (a fitted shear-stage friction): DIR/runs/.prepared
-    copt_.keep_preparations = true;
+    // its shear stage (a fitted shear-stage friction): DIR/runs/.prepared; kept only when
+    // every declared parameter lies in the shear stage, since a kept specimen costs disk
+    // (about 0.3 MB for 216 spheres) and serves nobody when the fit changes the preparation
+    copt_.keep_preparations = declared_in_shear_stage(def);
     runner_ = opt.runner ? opt.runner : CampaignRunner(run_campaign);
   }
 

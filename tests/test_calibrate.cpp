@@ -8,6 +8,7 @@
 #include "calibrate/trace.hpp"
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
+#include "app/calibrate_lab.hpp"
 #include "app/config/calibrate_config.hpp"
 #include "app/output_folder.hpp"
 
@@ -267,6 +268,13 @@ TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the
   CHECK(def.fit.algorithm == FitOptions{}.algorithm);
   CHECK(def.effect_max_evaluations == 2 * def.fit.max_evaluations);
   CHECK(def.effects.size() == 2);
+  // the fit keeps each test's prepared specimen only when it fits the shearing alone
+  CHECK_FALSE(calibration::declared_in_shear_stage(def));  // /material/friction
+  CalibrationDef shear = def;
+  shear.declared = {PointerParameter{"/stages/3/friction"}};
+  CHECK(calibration::declared_in_shear_stage(shear));
+  shear.declared.push_back(PointerParameter{"/stages/2/stress"});
+  CHECK_FALSE(calibration::declared_in_shear_stage(shear));
   // a typo'd key is refused with its path
   cfg["fit"]["max_evaluation"] = 3;
   std::ofstream(d / "c.json") << cfg.dump(1);
