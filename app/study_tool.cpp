@@ -299,6 +299,9 @@ const ClaimText kClaims[] = {
     {"io_void", "", "seed 002", "a looser packing (higher void ratio) inside the band", "higher inside"},
     {"cv", "constant_volume", "seed 001 (constant-volume plane strain)",
      "a band at 3.2-3.6 % axial strain, then softening; phi 45.6 deg", "band at 3.2-3.6 %, phi 45.6 deg"},
+    {"localising", "", "issue 18, item 2",
+     "a localising set-up: a detected band in at least 80 % of at least 8 packing seeds (its own test, plane strain)",
+     "bands in plane strain (seed 004 figs. 14-17) and in every test"},
 };
 
 const ClaimText& claim_text(const std::string& id) {
@@ -330,6 +333,7 @@ class Study {
   void confinement();
   void inside_outside();
   void constant_volume();
+  void localising();
 
  private:
   const std::vector<StudyRun>& runs(const char* campaign) const {
@@ -647,6 +651,36 @@ void Study::constant_volume() {
   groups["constant_volume"] = {{"eps_a_peak_pct", to_json(peak)}, {"phi_max_deg", to_json(phi)}, {"softening_deg", to_json(drop)}};
 }
 
+// How often each campaign's runs form a detected band, and with which packing seeds; the
+// set-up's own test (plane strain, examples/localising_slab_seeds.json) is the bar.
+void Study::localising() {
+  std::string text;
+  int ps_bands = 0, ps_runs = 0;
+  std::string ps_none;
+  for (const char* c : kCampaigns) {
+    const auto& rs = runs(c);
+    if (rs.empty()) continue;
+    int n = 0;
+    std::string none;
+    for (const StudyRun& r : rs) {
+      n += r.detected;
+      if (!r.detected) none += (none.empty() ? "" : ", ") + r.name;
+    }
+    text += (text.empty() ? "" : "; ") + std::string(c) + " " + std::to_string(n) + " of " + std::to_string(rs.size()) +
+            (none.empty() || std::string(c) != "plane_strain" ? "" : " (none in " + none + ")");
+    if (std::string(c) == "plane_strain") ps_bands = n, ps_runs = static_cast<int>(rs.size()), ps_none = none;
+  }
+  Verdict v{"not run", "no complete run in plane_strain/"};
+  if (ps_runs > 0) {
+    const double f = static_cast<double>(ps_bands) / ps_runs;
+    const std::string why = "plane strain: bands in " + num(100 * f, "%.0f") + " % of " + std::to_string(ps_runs) +
+                            " seeds; the bar: 80 % of at least 8";
+    v = ps_runs < 8 ? Verdict{"not tested", why + " (too few seeds)"}
+                    : Verdict{f >= 0.8 ? "agrees" : "does not agree", why};
+  }
+  add("localising", text.empty() ? "-" : text, v);
+}
+
 std::string md_cell(std::string s) {
   for (char& c : s)
     if (c == '|' || c == '\n') c = ' ';
@@ -698,6 +732,7 @@ int write_seed_study(const std::vector<std::string>& dirs, const std::string& ou
   s.confinement();
   s.inside_outside();
   s.constant_volume();
+  s.localising();
 
   int judged = 0;
   Json claims = Json::array();
