@@ -297,6 +297,10 @@ const ClaimText kClaims[] = {
     {"io_dissipation", "", "seed 000", "more friction dissipation inside the band", "12-96x inside"},
     {"io_contacts", "", "seeds 000, 002", "fewer contacts per particle inside the band", "0.81-0.97 of outside"},
     {"io_void", "", "seed 002", "a looser packing (higher void ratio) inside the band", "higher inside"},
+    {"io_antisymmetric", "", "seed 001", "the antisymmetric stress (contact couples, Love-Weber) larger inside the band",
+     "\"significantly increase within the shear band\""},
+    {"io_d2min", "", "Falk & Langer 1998; seed 001 (Peters & Walizer 2013)",
+     "non-affine motion (D2min over the shearing) concentrated in the band", "higher inside"},
     {"cv", "constant_volume", "seed 001 (constant-volume plane strain)",
      "a band at 3.2-3.6 % axial strain, then softening; phi 45.6 deg", "band at 3.2-3.6 %, phi 45.6 deg"},
     {"localising", "", "issue 18, item 2",
@@ -614,6 +618,8 @@ void Study::inside_outside() {
       {"io_dissipation", "friction_dissipation_J", 12, 96, +1},
       {"io_contacts", "contacts_per_particle", 0.81, 0.97, -1},
       {"io_void", "local_void_ratio", NAN, NAN, +1},
+      {"io_antisymmetric", "antisymmetric_stress_Pa", NAN, NAN, +1},
+      {"io_d2min", "d2min_d50sq", NAN, NAN, +1},
   };
   for (const auto& row : rows) {
     std::vector<double> logs, ratios;

@@ -78,7 +78,7 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   CHECK(fs::exists(dir / "b_sweep" / "seed=1_b=0.0" / "band" / "band.json"));
   const Json study = read_json_file((dir / "study" / "study.json").string());
   const std::set<std::string> words = {"agrees", "agrees in sign, not in size", "does not agree", "not resolved", "not tested", "not run"};
-  REQUIRE(study["claims"].size() == 22);
+  REQUIRE(study["claims"].size() == 24);
   int not_run = 0;
   for (const Json& c : study["claims"]) {
     INFO(c.dump());
@@ -88,11 +88,11 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   }
   CHECK(not_run == 0);
   // seed 001's constant volume: judged from its one run
-  CHECK(study["claims"][20]["verdict"] != "not run");
+  CHECK(study["claims"][22]["verdict"] != "not run");
   // the set-up's localisation: two plane-strain seeds are too few for its bar, and it says so
-  CHECK(study["claims"][21]["verdict"] == "not tested");
-  CHECK(study["claims"][21]["why"].get<std::string>().find("of 2 seeds") != std::string::npos);
-  CHECK(study["claims"][21]["granlab"].get<std::string>().find("plane_strain ") != std::string::npos);
+  CHECK(study["claims"][23]["verdict"] == "not tested");
+  CHECK(study["claims"][23]["why"].get<std::string>().find("of 2 seeds") != std::string::npos);
+  CHECK(study["claims"][23]["granlab"].get<std::string>().find("plane_strain ") != std::string::npos);
   // two seeds at b = 0 and 1: the rise to an interior peak cannot be tested, and says why
   CHECK(study["claims"][0]["verdict"] == "not tested");
   // phi(b) with the criteria calibrated at granlab's own b = 0
@@ -132,7 +132,7 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   fs::remove_all(dir / "constant_volume");
   open_collection_folder(dir / "constant_volume", "campaign");  // as `granlab run` starts one
   REQUIRE(granlab_cli({"study", dir.string(), "-o", (dir / "study").string(), "--no-plots"}, root).status == 0);
-  CHECK(read_json_file((dir / "study" / "study.json").string())["claims"][20]["verdict"] == "not run");
+  CHECK(read_json_file((dir / "study" / "study.json").string())["claims"][22]["verdict"] == "not run");
   // bad input: exit 2, naming the folder
   const fs::path empty = root / "empty";
   fs::create_directories(empty);
