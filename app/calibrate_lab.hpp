@@ -187,21 +187,17 @@ class Loop {
     size_t k = 0;
     bool failed = false;
     for (const std::string& t : tests) {
-      CurveError& err = e.error[t];
-      for (size_t j = 0; j < seeds.size(); ++j) {
-        e.runs[t].push_back(out[k++]);
-        const auto& run = e.runs[t].back();
-        if (!run) {
+      // the error of the mean model curve over the seeds: the measured specimen stands for
+      // the ensemble of packings, and the model's scatter between seeds is no error of it
+      for (size_t j = 0; j < seeds.size(); ++j) e.runs[t].push_back(out[k++]);
+      std::vector<const TriaxialCurve*> curves;
+      for (const auto& run : e.runs[t])
+        if (run)
+          curves.push_back(&run->curve);
+        else
           failed = true;
-          continue;
-        }
-        const CurveError one = curve_error(run->curve, data_.at(t).curve, def_.max_axial_strain, def_.ratio);
-        err.stress_ratio += one.stress_ratio * one.stress_ratio / static_cast<double>(seeds.size());
-        err.eps_v += one.eps_v * one.eps_v / static_cast<double>(seeds.size());
-        err.points = one.points;
-      }
-      err.stress_ratio = std::sqrt(err.stress_ratio);
-      err.eps_v = std::sqrt(err.eps_v);
+      CurveError& err = e.error[t];
+      if (!curves.empty()) err = curve_error(curves, data_.at(t).curve, def_.max_axial_strain, def_.ratio);
       const double c = err.combined(def_.weight_ratio, def_.weight_eps_v);
       if (!std::isfinite(c)) failed = true;
       sum += c * c;

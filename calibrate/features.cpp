@@ -126,12 +126,19 @@ double CurveError::combined(double w_ratio, double w_eps_v) const {
   return std::sqrt((w_ratio * stress_ratio * stress_ratio + w_eps_v * eps_v * eps_v) / (w_ratio + w_eps_v));
 }
 
-CurveError curve_error(const TriaxialCurve& model, const TriaxialCurve& measured, double max_strain, StressRatio kind) {
+CurveError curve_error(const std::vector<const TriaxialCurve*>& models, const TriaxialCurve& measured, double max_strain,
+                       StressRatio kind) {
   CurveError err;
-  if (model.size() < 2 || measured.size() < 2) return {NAN, NAN, 0};
-  const double last = std::min(max_strain, model.eps_a.back());
-  std::vector<double> rm(model.size());
-  for (size_t i = 0; i < model.size(); ++i) rm[i] = stress_ratio(model, i, kind);
+  if (models.empty() || measured.size() < 2) return {NAN, NAN, 0};
+  double last = max_strain;
+  std::vector<std::vector<double>> rm;
+  for (const TriaxialCurve* m : models) {
+    if (m->size() < 2) return {NAN, NAN, 0};
+    last = std::min(last, m->eps_a.back());
+    rm.emplace_back(m->size());
+    for (size_t i = 0; i < m->size(); ++i) rm.back()[i] = stress_ratio(*m, i, kind);
+  }
+  const double n = static_cast<double>(models.size());
   double rlo = 1e300, rhi = -1e300, vlo = 1e300, vhi = -1e300, sr = 0, sv = 0;
   std::vector<std::pair<double, double>> diffs;
   for (size_t i = 0; i < measured.size(); ++i) {
@@ -139,7 +146,10 @@ CurveError curve_error(const TriaxialCurve& model, const TriaxialCurve& measured
     if (e <= 0 || e > last) continue;
     const double r = stress_ratio(measured, i, kind), v = measured.eps_v[i];
     rlo = std::min(rlo, r), rhi = std::max(rhi, r), vlo = std::min(vlo, v), vhi = std::max(vhi, v);
-    diffs.emplace_back(interpolate(model.eps_a, rm, e) - r, interpolate(model.eps_a, model.eps_v, e) - v);
+    double mr = 0, mv = 0;  // the mean model curve at this strain
+    for (size_t k = 0; k < models.size(); ++k)
+      mr += interpolate(models[k]->eps_a, rm[k], e), mv += interpolate(models[k]->eps_a, models[k]->eps_v, e);
+    diffs.emplace_back(mr / n - r, mv / n - v);
   }
   if (diffs.empty()) return {NAN, NAN, 0};
   const double rr = std::max(rhi - rlo, 0.1), rv = std::max(vhi - vlo, 1e-3);
@@ -148,6 +158,10 @@ CurveError curve_error(const TriaxialCurve& model, const TriaxialCurve& measured
   err.stress_ratio = std::sqrt(sr / err.points);
   err.eps_v = std::sqrt(sv / err.points);
   return err;
+}
+
+CurveError curve_error(const TriaxialCurve& model, const TriaxialCurve& measured, double max_strain, StressRatio kind) {
+  return curve_error(std::vector<const TriaxialCurve*>{&model}, measured, max_strain, kind);
 }
 
 }  // namespace granlab

@@ -62,5 +62,9 @@ struct CurveError {
   double combined(double w_ratio, double w_eps_v) const;
 };
 CurveError curve_error(const TriaxialCurve& model, const TriaxialCurve& measured, double max_strain, StressRatio kind);
+// The same for the mean of several model curves (packing seeds) at each measured strain,
+// compared up to the shortest of them.
+CurveError curve_error(const std::vector<const TriaxialCurve*>& models, const TriaxialCurve& measured, double max_strain,
+                       StressRatio kind);
 
 }  // namespace granlab

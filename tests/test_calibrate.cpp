@@ -85,6 +85,19 @@ TEST_CASE("the curve error is zero on the curve itself and the normalised offset
   for (size_t i = 1; i < m.size(); ++i) vlo = std::min(vlo, m.eps_v[i]), vhi = std::max(vhi, m.eps_v[i]);
   CHECK(e.eps_v == Approx(0.001 / (vhi - vlo)).epsilon(1e-9));
   CHECK(e.points == 50);
+  // several seeds: the error of their mean curve, so two shifted by +-0.1 in the ratio and
+  // +-0.001 in eps_v give none, each alone the normalised offset
+  TriaxialCurve low = planted_curve(1e-3);
+  for (size_t i = 0; i < low.size(); ++i) low.sigma1[i] -= 0.1 * low.sigma3[i], low.eps_v[i] -= 0.001;
+  const CurveError both = curve_error(std::vector<const TriaxialCurve*>{&shifted, &low}, m, 0.05, StressRatio::sigma1_over_sigma3);
+  CHECK(both.stress_ratio == Approx(0).margin(1e-9));
+  CHECK(both.eps_v == Approx(0).margin(1e-9));
+  CHECK(both.points == 50);
+  CHECK(curve_error(low, m, 0.05, StressRatio::sigma1_over_sigma3).stress_ratio == Approx(e.stress_ratio).epsilon(1e-9));
+  // one seed: the single curve's error, bit for bit
+  const CurveError one = curve_error(std::vector<const TriaxialCurve*>{&shifted}, m, 0.05, StressRatio::sigma1_over_sigma3);
+  CHECK(one.stress_ratio == e.stress_ratio);
+  CHECK(one.eps_v == e.eps_v);
 }
 
 TEST_CASE("measured files: the declared sign, units to SI, the programme joined", "[calibrate]") {

@@ -25,8 +25,9 @@
 //     "seed": "/specimen/seed",               // the packing seed's pointer (default)
 //     "fit_seeds": [5, 6],                    // every evaluation runs each test on these packings
 //                                             // (default: the campaign's seed); its error is the
-//                                             // RMS over them, so that the fit follows the
-//                                             // model's mean and not one realisation's chaos
+//                                             // mean model curve's over them, so that the fit
+//                                             // follows the model's mean and not one
+//                                             // realisation's chaos
 //     "noise_seeds": [101, 102]               // the fitted model repeated on these packings too,
 //   },                                        // for the seed-to-seed noise (default [101, 102])
 //   "fit": {
