@@ -662,7 +662,6 @@ void Study::constant_volume() {
 void Study::localising() {
   std::string text;
   int ps_bands = 0, ps_runs = 0;
-  std::string ps_none;
   for (const char* c : kCampaigns) {
     const auto& rs = runs(c);
     if (rs.empty()) continue;
@@ -674,7 +673,7 @@ void Study::localising() {
     }
     text += (text.empty() ? "" : "; ") + std::string(c) + " " + std::to_string(n) + " of " + std::to_string(rs.size()) +
             (none.empty() || std::string(c) != "plane_strain" ? "" : " (none in " + none + ")");
-    if (std::string(c) == "plane_strain") ps_bands = n, ps_runs = static_cast<int>(rs.size()), ps_none = none;
+    if (std::string(c) == "plane_strain") ps_bands = n, ps_runs = static_cast<int>(rs.size());
   }
   Verdict v{"not run", "no complete run in plane_strain/"};
   if (ps_runs > 0) {
