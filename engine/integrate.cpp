@@ -61,7 +61,7 @@ inline void small_sincos(double x, double& s, double& c) {
 inline double sign_of(double x) { return static_cast<double>(static_cast<int>(x > 0) - static_cast<int>(x < 0)); }
 
 // The free rotation of L clumps side by side, lane by lane, with the same operations in
-// each lane, so that the chains of two bodies' sub-rotations (each waiting on the one
+// each lane, so that the chains of the bodies' sub-rotations (each waiting on the one
 // before) overlap instead of running one after the other.
 template <int L>
 struct RotorLanes {
@@ -247,8 +247,8 @@ void World::move_bodies() {
   part.assign((n + kReductionBlock - 1) / kReductionBlock, IntegrationWork{});
   for_blocks(static_cast<size_t>(n), thread_clock::Loop::bodies, &body_balance_, [&](size_t begin, size_t end, size_t block) {
     IntegrationWork work;
-    // L bodies from i: spheres one at a time, clumps in pairs where they come so, so that
-    // the two rotations overlap (the lane count a template argument: the loops unroll)
+    // L bodies of one kind from i, lane by lane, so that their chains of dependent
+    // operations overlap (the lane count a template argument: the loops unroll)
     auto advance = [&]<int L, bool Sphere>(size_t i) {
       Vec3 v_old[L], w_old[L], v_new[L], f_damp[L], t_damp[L], l_new[L], w_new[L];
       Quat q[L];
@@ -330,22 +330,22 @@ void World::move_bodies() {
         }
       }
     };
+    // the bodies from i in lanes of four, two or one of a kind (four chains overlap
+    // better than two: the clumps' rotation is a chain of dependent sub-rotations)
     for (size_t i = begin; i < end;) {
-      if (motion_.isotropic[i]) {
-        if (i + 1 < end && motion_.isotropic[i + 1]) {
-          advance.template operator()<2, true>(i);
-          i += 2;
-        } else {
-          advance.template operator()<1, true>(i);
-          i += 1;
-        }
-      } else if (i + 1 < end && !motion_.isotropic[i + 1]) {
-        advance.template operator()<2, false>(i);
-        i += 2;
+      const bool sphere = motion_.isotropic[i];
+      size_t run = 1;
+      while (run < 4 && i + run < end && static_cast<bool>(motion_.isotropic[i + run]) == sphere) ++run;
+      if (sphere) {
+        if (run == 4) advance.template operator()<4, true>(i);
+        else if (run >= 2) advance.template operator()<2, true>(i);
+        else advance.template operator()<1, true>(i);
       } else {
-        advance.template operator()<1, false>(i);
-        i += 1;
+        if (run == 4) advance.template operator()<4, false>(i);
+        else if (run >= 2) advance.template operator()<2, false>(i);
+        else advance.template operator()<1, false>(i);
       }
+      i += run == 4 ? 4 : run >= 2 ? 2 : 1;
     }
     part[block] = work;
   });
