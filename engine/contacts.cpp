@@ -75,9 +75,9 @@ constexpr size_t kPairChunk = 512;
 // The estimated cost of the work per item, in units of a candidate pair that does not
 // touch (the distance test alone); measured on bench_cases a and b, where the two halves
 // of the body index differed by 29 % in contact entries and 54 % in touching ones.
-constexpr double kTouchingPairCost = 9;   // the contact law and its records   // the contact law and its records
-constexpr double kBodyCost = 30;          // a body's integration          // a body's integration          // a body's integration          // a body's integration
-constexpr double kTouchingEntryCost = 3;  // a touching contact's load in the gather  // a touching contact's load in the gather  // a touching contact's load in the gather  // a touching contact's load in the gather
+constexpr double kTouchingPairCost = 9;   // the contact law and its records
+constexpr double kBodyCost = 30;          // a body's integration
+constexpr double kTouchingEntryCost = 3;  // a touching contact's load in the gather
 
 void World::set_balances() {
   const size_t np = pairs.size();
