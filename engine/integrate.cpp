@@ -336,16 +336,15 @@ void World::move_bodies() {
       const bool sphere = motion_.isotropic[i];
       size_t run = 1;
       while (run < 4 && i + run < end && static_cast<bool>(motion_.isotropic[i + run]) == sphere) ++run;
-      if (sphere) {
-        if (run == 4) advance.template operator()<4, true>(i);
-        else if (run >= 2) advance.template operator()<2, true>(i);
-        else advance.template operator()<1, true>(i);
-      } else {
-        if (run == 4) advance.template operator()<4, false>(i);
-        else if (run >= 2) advance.template operator()<2, false>(i);
-        else advance.template operator()<1, false>(i);
-      }
-      i += run == 4 ? 4 : run >= 2 ? 2 : 1;
+      const size_t lanes = run == 4 ? 4 : run >= 2 ? 2 : 1;
+      auto take = [&]<bool Sphere>() {
+        if (lanes == 4) advance.template operator()<4, Sphere>(i);
+        else if (lanes == 2) advance.template operator()<2, Sphere>(i);
+        else advance.template operator()<1, Sphere>(i);
+      };
+      if (sphere) take.template operator()<true>();
+      else take.template operator()<false>();
+      i += lanes;
     }
     part[block] = work;
   });
