@@ -11,7 +11,8 @@
 # Cost: about a minute on 2 cores.
 #
 # How: bash benchmarks/bit_check.sh OLD_GRANLAB NEW_GRANLAB [SCRATCH_DIR]
-#      (e.g. a copy of build/granlab taken before the change, and build/granlab)
+#      (e.g. a copy of build/granlab taken before the change, and build/granlab;
+#      SCRATCH_DIR new or empty, by default a fresh temporary folder)
 set -euo pipefail
 if [ $# -lt 2 ]; then
   echo "usage: bash benchmarks/bit_check.sh OLD_GRANLAB NEW_GRANLAB [SCRATCH_DIR]" >&2
@@ -21,6 +22,11 @@ old=$1
 new=$2
 here=$(cd "$(dirname "$0")" && pwd)
 scratch=${3:-$(mktemp -d -t granlab_bit_check.XXXXXX)}
+# a folder with earlier runs would have them skipped as complete: the comparison would be stale
+if [ -e "$scratch" ] && [ -n "$(ls -A "$scratch")" ]; then
+  echo "bit_check: $scratch is not empty; name a new or empty folder" >&2
+  exit 2
+fi
 mkdir -p "$scratch"
 
 # summary.json without the fields that are not results
