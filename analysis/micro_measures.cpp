@@ -1,5 +1,7 @@
 #include "micro_measures.hpp"
 
+#include "../engine/contact_law.hpp"
+
 #include <cmath>
 
 namespace granlab {
@@ -62,6 +64,23 @@ std::optional<double> mechanical_coordination(const std::vector<double>& contact
 double mechanical_coordination_number(const World& w) {
   const std::vector<int> degree = particle_contact_numbers(w);
   return mechanical_coordination(std::vector<double>(degree.begin(), degree.end())).value_or(0.0);
+}
+
+double mean_normal_stiffness(const World& w) {
+  double sum = 0, first = 0;
+  long n = 0;
+  bool uniform = true;  // every contact of one stiffness (one linear material): that stiffness, exactly
+  w.for_each_touching([&](const TouchingContact& c) {
+    if (c.other < 0) return;  // a wall's stiffness is the wall material's, not the packing's
+    const ContactParams& p = w.pair_params[c.record.params];
+    const double k = p.model == ContactModel::linear ? p.kn : hertz_stiffness(p, c.eff_radius, c.record.overlap).sn;
+    if (n == 0) first = k;
+    uniform = uniform && k == first;
+    sum += k;
+    ++n;
+  });
+  if (n == 0) return 0.0;
+  return uniform ? first : sum / n;
 }
 
 }  // namespace granlab

@@ -25,4 +25,11 @@ std::optional<double> mechanical_coordination(const std::vector<double>& contact
 // several sub-spheres counts once; walls are not counted).
 std::vector<int> particle_contact_numbers(const World& w);
 
+// The mean normal tangent stiffness dFn/d(overlap) of the touching particle-particle
+// sub-sphere contacts (N/m): kn for the linear law, Sn = 2 E* sqrt(R* overlap) for
+// Hertz-Mindlin, so that Sn / (p d50) is the stiffness number kappa of the packing as it
+// is loaded (Agnolin & Roux 2007: kappa = (E* / p)^(2/3) up to the packing's geometry).
+// 0 for no touching pair.
+double mean_normal_stiffness(const World& w);
+
 }  // namespace granlab

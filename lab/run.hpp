@@ -32,7 +32,7 @@ struct RunSummary {
   long steps = 0;
   double wall_seconds = 0;
   double inertial_number = 0;  // mean over shearing
-  double kappa = 0;            // Kn / (p d50) at the shearing confinement
+  double kappa = 0;            // Kn / (p d50) at the shearing confinement, Kn the contacts' mean (mean_normal_stiffness)
   double mean_b = 0;           // measured, eps_a > 0.5 %
   // servo errors once eps_a > 0.5 %: of the records (each the mean wall stress over the
   // steps since the record before it), and the worst single step

@@ -1,5 +1,6 @@
 #include "shear.hpp"
 
+#include "../analysis/micro_measures.hpp"
 #include "membrane.hpp"
 #include "servo.hpp"
 #include "stages.hpp"
@@ -77,7 +78,11 @@ void run_stage(Bench& bench, const ShearDef& s) {
     }
     bench.ref = reference_box(w, box);
     sum.e0 = void_ratio(w, box, sp.solid_volume);
-    sum.kappa = w.max_contact_stiffness() / (st.sigma3 * sp.d50);
+    // kappa from the contacts as loaded: a Hertz contact stiffens with its overlap, so
+    // its stiffness number falls as p^(-2/3), where the time step's fixed stiffness
+    // would make it fall as 1 / p
+    const double k_contacts = mean_normal_stiffness(w);
+    sum.kappa = (k_contacts > 0 ? k_contacts : w.max_contact_stiffness()) / (st.sigma3 * sp.d50);
     for (Vec3& r : w.rotation_accum) r.setZero();
     bench.record();
     if (bench.cb.shear_start) bench.cb.shear_start(w);

@@ -77,6 +77,69 @@ TEST_CASE("Zm and Iuf of a small packing equal their hand-computed values", "[an
   CHECK(unbalanced_force_index(w) == Approx(std::sqrt(body / contact)).epsilon(1e-6));
 }
 
+TEST_CASE("the mean normal stiffness: kn for linear contacts, 2 E* sqrt(R* overlap) for Hertz", "[analysis]") {
+  // A chain A-B-C of equal balls on a wall (whose contact is left out), at rest.
+  for (const ContactModel model : {ContactModel::linear, ContactModel::hertz_mindlin}) {
+    Material m;
+    m.model = model;
+    m.kn = 1e5;
+    m.friction = 0;
+    m.damping_ratio = 0;
+    World w;
+    const int mat = w.add_material(m);
+    Material wall_material = m;
+    wall_material.young = 1e9;  // a softer wall: its contact would lower the mean
+    wall_material.kn = 1e3;
+    const int wall_mat = w.add_material(wall_material);
+    const int ball = w.add_template(make_clump_template("ball", {{Vec3::Zero(), 1e-3}}));
+    const double d1 = 1e-6, d2 = 4e-6;  // overlaps A-B, B-C
+    w.add_body(ball, mat, Vec3(0, 0, 0), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+    w.add_body(ball, mat, Vec3(2e-3 - d1, 0, 0), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+    w.add_body(ball, mat, Vec3(4e-3 - d1 - d2, 0, 0), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+    Wall floor;
+    floor.axis = 2;
+    floor.side = 0;
+    floor.position = -1e-3 + 2e-6;
+    floor.material = wall_mat;
+    w.add_wall(floor);
+    w.settings.dt = 1e-9;
+    w.finalize();
+    w.step();
+    if (model == ContactModel::linear) {
+      CHECK(mean_normal_stiffness(w) == m.kn);
+    } else {
+      const double e_star = m.young / (2 * (1 - m.poisson * m.poisson)), r_star = 0.5e-3;
+      const double expected = 0.5 * (2 * e_star * std::sqrt(r_star * d1) + 2 * e_star * std::sqrt(r_star * d2));
+      CHECK(mean_normal_stiffness(w) == Approx(expected).epsilon(1e-6));
+    }
+  }
+}
+
+TEST_CASE("Hertz kappa at shearing falls as p^(-2/3) over a decade of pressure", "[analysis][lab]") {
+  // Hertz: overlap ~ (f / E* sqrt R*)^(2/3) and f ~ p d50^2, so Sn = 2 E* sqrt(R* overlap)
+  // ~ p^(1/3) and kappa = Sn / (p d50) ~ p^(-2/3): a decade of p divides kappa by
+  // 10^(2/3) = 4.64, up to what the packing's geometry changes (its coordination rises a
+  // little); the time step's fixed stiffness would divide it by 10. Measured: 6,025 and
+  // 1,286, a ratio of 4.69.
+  std::vector<double> kappa;
+  for (const double p : {1e5, 1e6}) {
+    ShearDef shear;
+    shear.path = ShearPath::triaxial_compression;
+    shear.max_steps = 1;
+    RunDef def = test::small_run_def(shear);
+    def.material.model = ContactModel::hertz_mindlin;
+    def.material.young = 7e10;
+    def.wall_material->model = ContactModel::hertz_mindlin;
+    def.wall_material->young = 7e10;
+    for (StageDef& st : def.stages)
+      if (auto* c = std::get_if<ConsolidationDef>(&st)) c->stress = p;
+    Specimen sp = build_specimen(def);
+    kappa.push_back(run_stages(def, sp, {}).kappa);
+  }
+  INFO("kappa " << kappa[0] << " at 100 kPa, " << kappa[1] << " at 1 MPa");
+  CHECK(kappa[0] / kappa[1] == Approx(std::pow(10.0, 2.0 / 3.0)).epsilon(0.05));
+}
+
 TEST_CASE("Love-Weber stress of a consolidated specimen agrees with the wall stresses", "[analysis][stress]") {
   for (bool clumps : {false, true}) {
     Specimen sp = consolidated(clumps);
