@@ -280,26 +280,35 @@ void World::move_bodies() {
         q[l] = orientation[b];
       }
       if constexpr (Sphere) {
-        // isotropic inertia: omega is parallel to L, one exact rotation (lane by lane, so
-        // that two spheres' chains of square root, series and division overlap)
-        double rate[L];
+        // isotropic inertia: omega is parallel to L, one exact rotation by the angle
+        // x = |omega| dt / 2 (half of it in the quaternion). Below x = 1e-2 (every step of
+        // a quasi-static run) cos x and sin(x) / x are series in x^2 = |omega|^2 dt^2 / 4,
+        // so that neither |omega| nor a division is needed; the renormalisation is one
+        // Newton step of 1 / sqrt(|q|^2) from 1, exact to rounding for a quaternion that
+        // left unit length by a few ulp. A sphere's orientation moves no force: only
+        // this field's last bits depend on the way it is computed.
         for (int l = 0; l < L; ++l) {
           w_new[l] = l_new[l] * motion_.inv_inertia[i + l][0];
-          rate[l] = w_new[l].norm();
-        }
-        for (int l = 0; l < L; ++l)
-          if (rate[l] > 0) {
-            double sh, ch;
-            small_sincos(0.5 * rate[l] * dt, sh, ch);
-            const Vec3 v = w_new[l] * (sh / rate[l]);
-            q[l] = Quat(ch, v.x(), v.y(), v.z()) * q[l];
+          const double x2 = 0.25 * dt * dt * w_new[l].squaredNorm();
+          double ch, sinc;  // cos x, sin(x) / x
+          if (x2 < 1e-4) {
+            ch = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
+            sinc = 1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880))));
+          } else {
+            const double x = std::sqrt(x2);
+            ch = std::cos(x);
+            sinc = std::sin(x) / x;
           }
+          const Vec3 v = w_new[l] * (0.5 * dt * sinc);
+          q[l] = Quat(ch, v.x(), v.y(), v.z()) * q[l];
+          q[l].coeffs() *= 1.5 - 0.5 * q[l].squaredNorm();
+        }
       } else {
         const Vec3* inv[L];
         for (int l = 0; l < L; ++l) inv[l] = &motion_.inv_inertia[i + l];
         free_rotation<L>(dt, inv, l_new, q, w_new);
+        for (int l = 0; l < L; ++l) q[l].normalize();
       }
-      for (int l = 0; l < L; ++l) q[l].normalize();
       for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
         orientation[b] = q[l];

@@ -75,3 +75,33 @@ TEST_CASE("rotation about the intermediate axis flips, about the others it is st
     else CHECK(min_along > 0.9);             // kept its spin axis
   }
 }
+
+TEST_CASE("a free sphere's orientation turns at omega exactly, slow or fast, and stays unit", "[rotation]") {
+  // A sphere spinning freely about a fixed axis: after N steps its orientation is the
+  // rotation by |omega| N dt about that axis (the one-step rotation is exact for a sphere).
+  // 1e-4 and 5e-2 rad per step: the half angle below and above the series' 1e-2 bound.
+  for (const double per_step : {1e-4, 5e-2}) {
+    World w;
+    Material m;
+    const int mat = w.add_material(m);
+    const int ball = w.add_template(make_clump_template("ball", {{Vec3::Zero(), 1e-3}}));
+    const Vec3 axis = Vec3(1, -2, 2).normalized();
+    const double omega = 10;
+    const Quat q0(Eigen::AngleAxisd(0.7, Vec3(0, 1, 1).normalized()));
+    w.add_body(ball, mat, Vec3::Zero(), q0, Vec3::Zero(), omega * axis);
+    w.settings.dt = per_step / omega;
+    w.finalize();
+    const int steps = 20000;
+    double worst_norm = 0;
+    for (int s = 0; s < steps; ++s) {
+      w.step();
+      worst_norm = std::max(worst_norm, std::abs(w.orientation[0].norm() - 1));
+    }
+    const Quat expected = Quat(Eigen::AngleAxisd(omega * steps * w.settings.dt, axis)) * q0;
+    INFO(per_step << " rad per step: angle to the exact orientation "
+                  << w.orientation[0].angularDistance(expected) << " rad, |q| - 1 at most " << worst_norm);
+    // the angle is a sum of 2e4 one-step rotations: its rounding grows as sqrt(N) eps
+    CHECK(w.orientation[0].angularDistance(expected) < 1e-11);
+    CHECK(worst_norm < 1e-14);
+  }
+}
