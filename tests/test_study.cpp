@@ -52,7 +52,9 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
                    // candidate set-ups tried for issue 18's item 2, not among the study's
                    {"examples/seed_study/plane_strain_rolling.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_tall.json", "plane_strain", 8},
-                   {"examples/seed_study/plane_strain_20.json", "plane_strain", 8}};
+                   {"examples/seed_study/plane_strain_20.json", "plane_strain", 8},
+                   {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8},
+                   {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
