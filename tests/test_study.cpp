@@ -54,7 +54,9 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
                    {"examples/seed_study/plane_strain_tall.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_20.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8},
-                   {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8}};
+                   {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8},
+                   // the campaigns on the localising set-up (rolling resistance 0.3), as they come
+                   {"examples/seed_study/b_sweep_rolling_03.json", "b_sweep", 40}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
