@@ -41,15 +41,19 @@ constexpr uint32_t kGatherPrefetch = 24;
 // The load of a pair apart: no force, no work (its point is never weighted by a force).
 const ContactLoad kApartLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f};
 
-// sin and cos of a (half) rotation angle: Taylor series to x^8 below 1e-2 (error below
-// 1e-19, under double rounding), else libm. Rotations per step are tiny in quasi-static runs.
+// sin(x) / x and cos x as Taylor series in x2 = x^2, to x^6 and x^8: for |x| < 1e-2 the
+// truncation is below 1e-21, under double rounding. By multiplications: a division
+// costs as much as the rest of the polynomial.
+inline double sinc_series(double x2) { return 1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040))); }
+inline double cos_series(double x2) { return 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320)))); }
+
+// sin and cos of a (half) rotation angle: the series below 1e-2, else libm. Rotations
+// per step are tiny in quasi-static runs.
 inline void small_sincos(double x, double& s, double& c) {
   if (std::abs(x) < 1e-2) {
-    // Taylor series to x^7 and x^8 (truncation below 1e-21 here), by multiplications:
-    // a division costs as much as the rest of the polynomial
     const double x2 = x * x;
-    s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040))));
-    c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
+    s = x * sinc_series(x2);
+    c = cos_series(x2);
   } else {
     s = std::sin(x);
     c = std::cos(x);
@@ -80,8 +84,8 @@ inline void sincos_lanes(const double (&x)[L], double (&s)[L], double (&c)[L]) {
   }
   for (int l = 0; l < L; ++l) {  // small_sincos's series, lane by lane
     const double x2 = x[l] * x[l];
-    s[l] = x[l] * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040))));
-    c[l] = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
+    s[l] = x[l] * sinc_series(x2);
+    c[l] = cos_series(x2);
   }
 }
 
@@ -292,8 +296,8 @@ void World::move_bodies() {
           const double x2 = 0.25 * dt * dt * w_new[l].squaredNorm();
           double ch, sinc;  // cos x, sin(x) / x
           if (x2 < 1e-4) {
-            ch = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
-            sinc = 1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880))));
+            ch = cos_series(x2);
+            sinc = sinc_series(x2);
           } else {
             const double x = std::sqrt(x2);
             ch = std::cos(x);
