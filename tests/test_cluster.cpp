@@ -97,7 +97,11 @@ TEST_CASE("a Slurm array's tasks, run one by one as Slurm would, give the local 
   // tasks in turn, task 2 resubmitted
   const std::vector<std::string>& names = kFourRuns;
   const pid_t victim = start_array_task(script, 2, d, d / "task2_killed.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  // killed once it has written its first checkpoint (mid-run, thousands of steps to go),
+  // not after a fixed delay: on an idle machine the short run finished within 700 ms
+  const fs::path checkpoint = d / name / (names[2] + ".partial") / "checkpoint.bin";
+  for (int k = 0; k < 4000 && !fs::exists(checkpoint); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  REQUIRE(fs::exists(checkpoint));
   kill(victim, SIGKILL);
   wait_status(victim);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // granlab, exec'd by bash, is the victim itself
