@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <random>
 
 namespace granlab {
 
@@ -106,16 +107,40 @@ void fail_output(const fs::path& partial, const fs::path& dir) {
 }
 
 void open_collection_folder(const fs::path& dir, const std::string& kind, const std::string& option) {
+  auto foreign = [&] {
+    return ConfigError(option, dir.string() + " holds files granlab did not write (no " + std::string(kMarkerFile) +
+                                   " marker): name a new folder, or empty it yourself");
+  };
   if (fs::exists(fs::symlink_status(dir))) {
     if (!fs::is_directory(fs::symlink_status(dir)))
       throw ConfigError(option, dir.string() + " exists and is not a folder");
     if (written_by_granlab(dir)) return;
-    if (!fs::is_empty(dir))
-      throw ConfigError(option, dir.string() + " holds files granlab did not write (no " + std::string(kMarkerFile) +
-                                    " marker): name a new folder, or empty it yourself");
+    if (!fs::is_empty(dir)) throw foreign();
   }
-  fs::create_directories(dir);
-  write_marker(dir, kind);
+  // built beside, marker and all, and renamed into place (rename(2) takes DIR's place only
+  // while DIR is absent or an empty folder): whoever looks at DIR meanwhile (the workers
+  // of an mpirun, an array's tasks) finds no folder, an empty one or one with its whole
+  // marker, never a half-written marker that reads as a user's folder
+  const fs::path target = fs::absolute(dir);
+  fs::create_directories(target.parent_path());
+  std::random_device entropy;  // a name of its own per process and thread, on any node of a shared disk
+  std::string name = target.filename().string();
+  name.insert(0, 1, '.');
+  name += ".granlab-" + std::to_string(entropy()) + std::to_string(entropy());
+  const fs::path fresh = target.parent_path() / name;
+  fs::create_directory(fresh);
+  std::error_code moved;
+  try {
+    write_marker(fresh, kind);
+    fs::rename(fresh, target, moved);
+  } catch (...) {
+    fs::remove_all(fresh);
+    throw;
+  }
+  if (!moved) return;
+  fs::remove_all(fresh);
+  if (!fs::is_directory(fs::symlink_status(target))) throw fs::filesystem_error("cannot create", target, moved);
+  if (!written_by_granlab(target)) throw foreign();  // another runner made it first, or a user filled it meanwhile
 }
 
 FolderLock::FolderLock(const fs::path& dir, Mode mode, const std::string& name) {

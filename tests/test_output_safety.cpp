@@ -10,7 +10,9 @@
 
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
+#include <mutex>
 #include <thread>
 
 using namespace granlab;
@@ -172,4 +174,42 @@ TEST_CASE("a run whose files no longer match its manifest is redone, saying so",
   // a band analysis added later does not make the run incomplete
   REQUIRE(granlab_cli({"band", "camp/run", "-o", "camp/run/band", "--no-plots"}, d).status == 0);
   CHECK(check_manifest(run).empty());
+}
+
+TEST_CASE("a campaign folder appears with its whole marker, so runners that start beside it (MPI ranks, array tasks) never take it for a user's folder",
+          "[safety]") {
+  // rank 0 of an mpirun opens the campaign folder while its workers check it; a worker
+  // that read the marker half-written refused the folder as a user's and aborted the job
+  // (a clean-clone CI run, mpirun -n 3, exit 2)
+  const fs::path root = scratch("output_safety", "collection_race");
+  int refused = 0;
+  std::string why;
+  for (int round = 0; round < 40; ++round) {
+    const fs::path dir = root / fs::path("c").concat(std::to_string(round));
+    std::atomic<bool> go{false};
+    std::mutex m;
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+      threads.emplace_back([&, t] {
+        while (!go) std::this_thread::yield();
+        try {
+          if (t % 2 == 0) {
+            open_collection_folder(dir, "campaign");
+          } else {
+            for (int k = 0; k < 500; ++k) check_output_folder(dir.string(), {});
+          }
+        } catch (const std::exception& e) {
+          const std::lock_guard<std::mutex> g(m);
+          ++refused, why = e.what();
+        }
+      });
+    go = true;
+    for (std::thread& t : threads) t.join();
+    INFO(why);
+    CHECK(written_by_granlab(dir));
+  }
+  INFO(why);
+  CHECK(refused == 0);
+  // nothing left beside the folders but the folders
+  for (const auto& e : fs::directory_iterator(root)) CHECK(e.path().filename().string().front() == 'c');
 }
