@@ -56,10 +56,27 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
                    {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8},
                    // the campaigns on the localising set-up (rolling resistance 0.3), as they come
-                   {"examples/seed_study/b_sweep_rolling_03.json", "b_sweep", 40}};
+                   {"examples/seed_study/b_sweep_rolling_03.json", "b_sweep", 40},
+                   {"examples/seed_study/shapes_rolling_03.json", "shapes", 24},
+                   {"examples/seed_study/confinement_rolling_03.json", "confinement", 24},
+                   {"examples/seed_study/constant_volume_rolling_03.json", "constant_volume", 8}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
+  }
+
+  // each campaign on the localising set-up is its study campaign with mu_r 0.3 while
+  // shearing, none while compacting or preparing, and nothing else changed
+  for (const char* name : {"b_sweep", "shapes", "confinement", "constant_volume"}) {
+    INFO(name);
+    const std::string dir = (kSource / "examples" / "seed_study").string() + "/";
+    Json base = read_json_file(dir + name + ".json"), rolling = read_json_file(dir + name + "_rolling_03.json");
+    CHECK(rolling["material"]["rolling_friction"] == 0.3);
+    CHECK(rolling["stages"][0]["rolling_friction"] == 0.0);
+    rolling["material"].erase("rolling_friction");
+    rolling["stages"][0].erase("rolling_friction");
+    for (Json* c : {&base, &rolling}) c->erase("name"), c->erase("description");
+    CHECK(rolling == base);
   }
 
   const fs::path root = test::scratch("study", "short");
