@@ -53,12 +53,17 @@ inline RunDef bench_run(int n, const ClumpTemplate& shape) {
 // A consolidated dense packing of n grains; `jammed_frictionless`: compacted and
 // consolidated with every pair's friction 0 and then given it back, so that no contact
 // holds a tangential spring (a packing that stays jammed when its springs are reset).
-inline Specimen dense_packing(int n, const ClumpTemplate& shape, bool jammed_frictionless = false) {
+// `rolling_friction`: the grains' mu_r, off while compacting (as the seed study's
+// localising set-up, examples/seed_study/plane_strain_rolling_03.json).
+inline Specimen dense_packing(int n, const ClumpTemplate& shape, bool jammed_frictionless = false,
+                              double rolling_friction = 0) {
   RunDef def = bench_run(n, shape);
+  def.material.rolling_friction = rolling_friction;
   CompactionDef compaction;
   compaction.stress = 1e5;
   compaction.rate.inertial_number = 1e-2;
   compaction.friction = 0.0;
+  if (rolling_friction > 0) compaction.rolling_friction = 0.0;
   ConsolidationDef consolidation;
   consolidation.stress = 1e5;
   consolidation.tolerance = 0.01;

@@ -1,7 +1,8 @@
 // benchmarks/bench_phases.cpp -- micro-benchmarks of the three phases of World::step()
 // (Google Benchmark): the neighbour rebuild, the contact forces, and the force gather
 // with integration, on dense packings built by the laboratory (500 four-sphere clumps,
-// 5,000 spheres; consolidated at 100 kPa, kappa = 1e4), at 1 and 2 threads.
+// clumps:1; the same with rolling resistance mu_r 0.3, clumps:2; 5,000 spheres,
+// clumps:0; consolidated at 100 kPa, kappa = 1e4), at 1 and 2 threads.
 //
 // How: build/benchmarks/bench_phases [--benchmark_repetitions=3]   (about a minute)
 // Items per second are sub-spheres (neighbours, bodies) or candidate pairs (forces).
@@ -18,11 +19,12 @@ using namespace granlab;
 
 namespace {
 
-const World& packing(bool clumps) {
-  static std::map<bool, std::unique_ptr<World>> cache;
-  auto& slot = cache[clumps];
+// kind: 0 spheres, 1 clumps, 2 clumps with rolling resistance mu_r 0.3
+const World& packing(int64_t kind) {
+  static std::map<int64_t, std::unique_ptr<World>> cache;
+  auto& slot = cache[kind];
   if (!slot) {
-    Specimen sp = bench::dense_packing(clumps ? 500 : 5000, clumps ? bench::p2() : bench::sphere());
+    Specimen sp = bench::dense_packing(kind ? 500 : 5000, kind ? bench::p2() : bench::sphere(), false, kind == 2 ? 0.3 : 0);
     for (Wall& w : sp.world->walls) w.velocity = 0;
     slot = std::move(sp.world);
   }
@@ -60,8 +62,8 @@ void BM_step(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * w.sub_count());
 }
 
-// args: clumps (1) or spheres (0), threads
-#define GRANLAB_PHASE(fn) BENCHMARK(fn)->ArgsProduct({{1, 0}, {1, 2}})->ArgNames({"clumps", "threads"})->UseRealTime()
+// args: clumps (1), clumps with rolling resistance (2) or spheres (0), threads
+#define GRANLAB_PHASE(fn) BENCHMARK(fn)->ArgsProduct({{1, 2, 0}, {1, 2}})->ArgNames({"clumps", "threads"})->UseRealTime()
 GRANLAB_PHASE(BM_neighbour_rebuild);
 GRANLAB_PHASE(BM_contact_forces);
 GRANLAB_PHASE(BM_gather_integrate);

@@ -126,19 +126,67 @@ template <int L>
 
 // Rolling resistance (material.hpp): the rolling stiffness Kr (N m/rad) of a touching
 // contact; 0 when the pair has no rolling friction.
-double rolling_stiffness(const ContactParams& p, double eff_radius, double overlap);
+inline double rolling_stiffness(const ContactParams& p, double eff_radius, double overlap) {
+  if (!(p.rolling_friction > 0)) return 0;
+  const double kt = p.model == ContactModel::linear ? p.ks : hertz_stiffness(p, eff_radius, std::max(overlap, 0.0)).kt;
+  return p.rolling_stiffness * kt * eff_radius * eff_radius;
+}
 
 struct RollingOutput {
   Vec3 moment;            // N m, the couple on B (A receives its opposite)
   double plastic_work;    // J, dissipated by rolling slip during this step
 };
 
-// One step of the rolling spring. `moment` is the stored couple on B (world frame, the
+// One step of the rolling spring for L contacts side by side, lane by lane as
+// contact_force_lanes (each lane the same operations in the same order, so that its
+// result does not depend on L; the lanes overlap the square roots and divisions of
+// independent contacts). `moment[l]` is the stored couple on B (world frame, the
 // contact's rolling history): turned into the current contact plane keeping its length,
-// incremented by -Kr omega_r dt with omega_r the rolling part of rel_omega
+// incremented by -Kr omega_r dt with omega_r the rolling part of rel_omega[l]
 // (omega_B - omega_A), capped at mu_r R* fn. A pair without rolling friction (or one a
-// stage has set to 0) gets no couple, and its stored one is cleared.
-RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn,
-                             const Vec3& rel_omega, double dt, Vec3& moment);
+// stage has set to 0) gets no couple, and its stored one is cleared. `plastic[l]`: the
+// work of the rolling slip this step (J).
+template <int L>
+[[gnu::always_inline]] inline void rolling_moment_lanes(const ContactParams* const (&params)[L],
+                                                        const ContactGeometry* const (&geom)[L], const double (&fn)[L],
+                                                        const Vec3 (&rel_omega)[L], double dt, Vec3* const (&moment)[L],
+                                                        double (&plastic)[L]) {
+  double kr[L];
+  bool rolls[L];
+  for (int l = 0; l < L; ++l) {
+    plastic[l] = 0;
+    rolls[l] = params[l]->rolling_friction > 0;
+    if (!rolls[l]) *moment[l] = Vec3::Zero();  // turns freely, keeps no couple
+    kr[l] = rolling_stiffness(*params[l], geom[l]->eff_radius, geom[l]->overlap);
+  }
+  for (int l = 0; l < L; ++l)
+    if (rolls[l]) rotate_into_plane(*moment[l], geom[l]->normal);
+  for (int l = 0; l < L; ++l) {
+    if (!rolls[l]) continue;
+    Vec3& m = *moment[l];
+    const Vec3& n = geom[l]->normal;
+    const Vec3 rolling = rel_omega[l] - rel_omega[l].dot(n) * n;  // twisting is free
+    m -= kr[l] * dt * rolling;
+    const double cap = params[l]->rolling_friction * geom[l]->eff_radius * std::max(fn[l], 0.0);
+    const double len = m.norm();
+    if (len > cap) {
+      if (kr[l] > 0) plastic[l] = cap * (len - cap) / kr[l];
+      m *= len > 0 ? cap / len : 0.0;
+    }
+  }
+}
+
+// One step of the rolling spring for one contact (rolling_moment_lanes with one lane).
+inline RollingOutput rolling_moment(const ContactParams& p, const ContactGeometry& g, double fn, const Vec3& rel_omega,
+                                    double dt, Vec3& moment) {
+  const ContactParams* const params[1] = {&p};
+  const ContactGeometry* const geom[1] = {&g};
+  const double fns[1] = {fn};
+  const Vec3 omegas[1] = {rel_omega};
+  Vec3* const moments[1] = {&moment};
+  double plastic[1];
+  rolling_moment_lanes<1>(params, geom, fns, omegas, dt, moments, plastic);
+  return {moment, plastic[0]};
+}
 
 }  // namespace granlab

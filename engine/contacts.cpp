@@ -35,25 +35,25 @@ inline void separate(Contact& c, ContactLoad& load, Vec3* couple, double overlap
 }
 
 // A candidate touching, in the geometry g (load.point set), whose contact law gave
-// `out` (force, spring, dissipation): its records, and with a couple its rolling spring
-// under the relative angular velocity rel_omega (of the side the force acts on, less
-// the other's).
-inline void record_touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
-                         const ContactGeometry& g, const ContactOutput& out, const Vec3& rel_omega, double dt) {
+// `out` (force, spring, dissipation) and whose rolling spring (if any) dissipated
+// `rolling_work`: its records.
+inline void record_touch(Contact& c, ContactLoad& load, const ContactGeometry& g, const ContactOutput& out,
+                         double rolling_work) {
   c.touching = 1;
   c.overlap = g.overlap;
   load.force = out.force;
-  double plastic = out.friction_work;
-  if (couple) plastic += rolling_moment(params, g, out.fn, rel_omega, dt, *couple).plastic_work;
-  load.friction_work = static_cast<float>(plastic);
+  load.friction_work = static_cast<float>(out.friction_work + rolling_work);
   load.damping_work = static_cast<float>(out.damping_work);
 }
 
-// A candidate touching: the contact law, then its records (record_touch).
+// A candidate touching: the contact law, with a couple its rolling spring under the
+// relative angular velocity rel_omega (of the side the force acts on, less the other's),
+// then its records.
 inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const ContactParams& params,
                            const ContactGeometry& g, const Vec3& rel_omega, double dt) {
   const ContactOutput out = contact_force(params, g, dt, c.spring);
-  record_touch(c, load, couple, params, g, out, rel_omega, dt);
+  const double rolling_work = couple ? rolling_moment(params, g, out.fn, rel_omega, dt, *couple).plastic_work : 0.0;
+  record_touch(c, load, g, out, rolling_work);
   return out;
 }
 
@@ -141,12 +141,22 @@ void World::compute_contact_forces() {
           springs[l] = &c.spring;
         }
         contact_force_lanes<L>(params, geom, dt, springs, out);
+        double rolling_work[L] = {};
+        if (rolling_) {
+          double fn[L];
+          Vec3 rel_omega[L];
+          Vec3* couples[L];
+          for (int l = 0; l < L; ++l) {
+            const Contact& c = pairs[k[l]];
+            fn[l] = out[l].fn;
+            rel_omega[l] = ang_velocity[sub_body[c.sub_b]] - ang_velocity[sub_body[c.sub_a]];
+            couples[l] = &pairs.couples[k[l]];
+          }
+          rolling_moment_lanes<L>(params, geom, fn, rel_omega, dt, couples, rolling_work);
+        }
         for (int l = 0; l < L; ++l) {
           Contact& c = pairs[k[l]];
-          ContactLoad& load = pairs.loads[k[l]];
-          Vec3* couple = rolling_ ? &pairs.couples[k[l]] : nullptr;
-          const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-          record_touch(c, load, couple, *params[l], g[l], out[l], ang_velocity[bb] - ang_velocity[ba], dt);
+          record_touch(c, pairs.loads[k[l]], g[l], out[l], rolling_work[l]);
           worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
         }
       };

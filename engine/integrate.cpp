@@ -169,6 +169,13 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
   const uint32_t e_end = body_contact_start_[i + 1];
   const uint32_t n_entries = static_cast<uint32_t>(body_contact_entry_.size());
   const uint8_t* const touched = pair_touching_.data();
+  // with rolling resistance, the touching entries are listed on the way for the couples'
+  // pass (in the same order: the same sums), which then reads neither the apart ones
+  // nor their flags; a body with more than the list holds takes the whole pass
+  const bool rolling = rolling_;
+  constexpr uint32_t kListed = 64;
+  uint32_t listed_entry[kListed];
+  uint32_t listed = 0;
   for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
     // the loads of a body's side-B contacts lie far apart: ask for them ahead
     if (e + kGatherPrefetch < n_entries) __builtin_prefetch(&pairs.loads[body_contact_entry_[e + kGatherPrefetch] >> 1]);
@@ -183,8 +190,14 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
     fric += 0.5 * c.friction_work;
     damp += 0.5 * c.damping_work;
     touching += c.force.squaredNorm() > 0;  // a touching pair may carry no force (tension cut-off)
+    if (rolling && touched[entry >> 1]) listed_entry[listed < kListed ? listed : kListed - 1] = entry, ++listed;
   }
-  if (rolling_)
+  if (rolling && listed <= kListed)
+    for (uint32_t j = 0; j < listed; ++j) {
+      const uint32_t entry = listed_entry[j];
+      t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
+    }
+  else if (rolling)
     for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
       const uint32_t entry = body_contact_entry_[e];
       if (touched[entry >> 1]) t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];

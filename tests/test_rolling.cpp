@@ -7,6 +7,9 @@
 
 #include <omp.h>
 
+#include <cmath>
+#include <numbers>
+
 using namespace granlab;
 
 TEST_CASE("the rolling spring: -Kr omega_r dt below the cap, mu_r R* Fn at it, twisting free", "[rolling]") {
@@ -181,4 +184,56 @@ TEST_CASE("clumps with rolling resistance: the energy books balance within 1 %, 
   CHECK(one.work > 0);
   CHECK(std::abs(one.balance) < 0.01 * one.work);
   CHECK(one.plastic > 0);
+}
+
+TEST_CASE("a body's torque takes every contact's couple, below and above the gather's list of touching contacts", "[rolling]") {
+  // a large sphere with small ones resting on it, turning: the torque gathered on the
+  // large one against the sum of its contacts' arms and couples (the gather lists a
+  // body's first 64 touching contacts for the couples' pass, and passes over every entry
+  // beyond that)
+  for (int satellites : {40, 120}) {
+    INFO(satellites << " small spheres");
+    World w;
+    Material grain = test::linear_grain(1e4, 0.7e4, 0.5, 0.1);
+    grain.rolling_friction = 0.3;
+    const int m = w.add_material(grain);
+    const double big = 10e-3, small = 1e-3;
+    const int tb = w.add_template(test::sphere_template(big)), ts = w.add_template(test::sphere_template(small));
+    const int centre = w.body_count();
+    w.add_body(tb, m, Vec3::Zero(), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+    const double golden = std::numbers::pi * (3 - std::sqrt(5.0));
+    for (int k = 0; k < satellites; ++k) {  // a Fibonacci lattice on the large sphere
+      const double z = 1 - 2 * (k + 0.5) / satellites, rho = std::sqrt(1 - z * z);
+      const Vec3 dir(rho * std::cos(golden * k), rho * std::sin(golden * k), z);
+      w.add_body(ts, m, (big + small - 1e-5) * dir, Quat::Identity(), Vec3::Zero(),
+                 Vec3(std::sin(k), std::cos(3.0 * k), 0.5));
+    }
+    w.settings.dt = w.critical_time_step(0.2);
+    w.finalize();
+    for (int s = 0; s < 3; ++s) w.step();
+    const Vec3 p = w.position[centre];  // the step's gather read it before the move
+    const Vec3 p_before = p - w.settings.dt * w.velocity[centre];
+    Vec3 expected = Vec3::Zero(), couples = Vec3::Zero();
+    double scale = 0;
+    int touching = 0, turning = 0;
+    for (size_t k = 0; k < w.pairs.size(); ++k) {
+      const Contact& c = w.pairs[k];
+      if (!c.touching) continue;
+      const uint32_t a = w.sub_body[c.sub_a], b = w.sub_body[c.sub_b];
+      if (a != static_cast<uint32_t>(centre) && b != static_cast<uint32_t>(centre)) continue;
+      const double sign = b == static_cast<uint32_t>(centre) ? 1.0 : -1.0;
+      const Vec3 arm = (w.pairs.loads[k].point - p_before).cross(sign * w.pairs.loads[k].force);
+      const Vec3 couple = sign * w.pairs.couples[k];
+      expected += arm + couple;
+      couples += couple;
+      scale += arm.norm() + couple.norm();
+      ++touching;
+      turning += couple.squaredNorm() > 0;
+    }
+    CHECK(touching == satellites);
+    CHECK(turning == satellites);
+    CHECK((w.torque[centre] - expected).norm() <= 1e-12 * scale);
+    // without the couples the torque would miss them by far more than rounding
+    CHECK(couples.norm() > 1e-6 * scale);
+  }
 }
