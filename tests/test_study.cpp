@@ -31,8 +31,9 @@ Json shortened(const fs::path& file, const Json& sweep) {
   c["output"] = {{"record_every", 50}, {"frames", 2}};
   c["sweep"] = sweep;
   // 150 grains make a slab one or two grains across X2, loose by its walls: its e0 target
-  // (a prepare stage's) moves to what such a box reaches (e 0.77-1.05 over the shapes)
-  if (c["stages"][0]["type"] == "prepare") c["stages"][0]["void_ratio"] = 0.98, c["stages"][0]["tolerance"] = 0.03;
+  // (a prepare stage's) moves to what such a box reaches (e 0.77-1.05 over the shapes
+  // without rolling resistance; with mu_r 0.3, P1 spheres no denser than 1.02)
+  if (c["stages"][0]["type"] == "prepare") c["stages"][0]["void_ratio"] = 1.0, c["stages"][0]["tolerance"] = 0.05;
   return c;
 }
 
@@ -44,22 +45,23 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
     const char* file;
     const char* folder;
     size_t runs;
-  } campaigns[] = {{"examples/localising_slab_seeds.json", "plane_strain", 8},
+  } campaigns[] = {// the study's, on the localising set-up (rolling resistance 0.3; examples/seed_study/run.sh)
+                   {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8},
+                   {"examples/seed_study/b_sweep_rolling_03.json", "b_sweep", 40},
+                   {"examples/seed_study/shapes_rolling_03.json", "shapes", 24},
+                   {"examples/seed_study/confinement_rolling_03.json", "confinement", 24},
+                   {"examples/seed_study/constant_volume_rolling_03.json", "constant_volume", 8},
+                   // the same campaigns without rolling resistance (the study of sessions 14-19)
+                   {"examples/localising_slab_seeds.json", "plane_strain", 8},
                    {"examples/seed_study/b_sweep.json", "b_sweep", 40},
                    {"examples/seed_study/shapes.json", "shapes", 24},
                    {"examples/seed_study/confinement.json", "confinement", 24},
                    {"examples/seed_study/constant_volume.json", "constant_volume", 8},
-                   // candidate set-ups tried for issue 18's item 2, not among the study's
+                   // candidate set-ups tried for issue 18's item 2
                    {"examples/seed_study/plane_strain_rolling.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_tall.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_20.json", "plane_strain", 8},
-                   {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8},
-                   {"examples/seed_study/plane_strain_rolling_03.json", "plane_strain", 8},
-                   // the campaigns on the localising set-up (rolling resistance 0.3), as they come
-                   {"examples/seed_study/b_sweep_rolling_03.json", "b_sweep", 40},
-                   {"examples/seed_study/shapes_rolling_03.json", "shapes", 24},
-                   {"examples/seed_study/confinement_rolling_03.json", "confinement", 24},
-                   {"examples/seed_study/constant_volume_rolling_03.json", "constant_volume", 8}};
+                   {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
