@@ -658,7 +658,7 @@ void Study::constant_volume() {
 }
 
 // How often each campaign's runs form a detected band, and with which packing seeds; the
-// set-up's own test (plane strain, examples/localising_slab_seeds.json) is the bar.
+// set-up's own test (plane strain, examples/seed_study/plane_strain_rolling_03.json) is the bar.
 void Study::localising() {
   std::string text;
   int ps_bands = 0, ps_runs = 0;
