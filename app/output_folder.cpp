@@ -25,11 +25,13 @@ bool is_same_or_above(const fs::path& a, const fs::path& b) {
 
 fs::path with_suffix(const fs::path& dir, const char* suffix) { return fs::path(dir.string() + suffix); }
 
-void write_marker(const fs::path& dir, const std::string& kind) {
-  std::ofstream m(dir / kMarkerFile);
+void write_marker_file(const fs::path& file, const std::string& kind) {
+  std::ofstream m(file);
   m << Json{{"written_by", "granlab"}, {"kind", kind}, {"version", GRANLAB_VERSION}}.dump() << '\n';
-  if (!m) throw std::runtime_error("cannot write " + (dir / kMarkerFile).string());
+  if (!m) throw std::runtime_error("cannot write " + file.string());
 }
+
+void write_marker(const fs::path& dir, const std::string& kind) { write_marker_file(dir / kMarkerFile, kind); }
 
 // Removes a folder granlab wrote; refuses anything else.
 void remove_own(const fs::path& dir) {
@@ -107,40 +109,37 @@ void fail_output(const fs::path& partial, const fs::path& dir) {
 }
 
 void open_collection_folder(const fs::path& dir, const std::string& kind, const std::string& option) {
-  auto foreign = [&] {
-    return ConfigError(option, dir.string() + " holds files granlab did not write (no " + std::string(kMarkerFile) +
-                                   " marker): name a new folder, or empty it yourself");
-  };
   if (fs::exists(fs::symlink_status(dir))) {
     if (!fs::is_directory(fs::symlink_status(dir)))
       throw ConfigError(option, dir.string() + " exists and is not a folder");
-    if (written_by_granlab(dir)) return;
-    if (!fs::is_empty(dir)) throw foreign();
+    // emptiness first, then the marker: a marker renamed in between is read whole
+    if (!fs::is_empty(dir)) {
+      if (written_by_granlab(dir)) return;
+      throw ConfigError(option, dir.string() + " holds files granlab did not write (no " + std::string(kMarkerFile) +
+                                    " marker): name a new folder, or empty it yourself");
+    }
   }
-  // built beside, marker and all, and renamed into place (rename(2) takes DIR's place only
-  // while DIR is absent or an empty folder): whoever looks at DIR meanwhile (the workers
-  // of an mpirun, an array's tasks) finds no folder, an empty one or one with its whole
-  // marker, never a half-written marker that reads as a user's folder
-  const fs::path target = fs::absolute(dir);
-  fs::create_directories(target.parent_path());
+  // the marker written beside the folder and renamed into it: whoever looks at DIR
+  // meanwhile (the workers of an mpirun, an array's tasks) finds no folder, an empty one
+  // or one with its whole marker, never a half-written marker that reads as a user's
+  // folder (rename(2) of a file is atomic)
+  fs::path target = fs::absolute(dir).lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();  // named with a trailing slash
+  fs::create_directories(target);
+  if (written_by_granlab(target)) return;  // another runner marked it meanwhile
   std::random_device entropy;  // a name of its own per process and thread, on any node of a shared disk
   std::string name = target.filename().string();
   name.insert(0, 1, '.');
   name += ".granlab-" + std::to_string(entropy()) + std::to_string(entropy());
   const fs::path fresh = target.parent_path() / name;
-  fs::create_directory(fresh);
-  std::error_code moved;
   try {
-    write_marker(fresh, kind);
-    fs::rename(fresh, target, moved);
+    write_marker_file(fresh, kind);
+    fs::rename(fresh, target / kMarkerFile);
   } catch (...) {
-    fs::remove_all(fresh);
+    std::error_code ignored;
+    fs::remove(fresh, ignored);
     throw;
   }
-  if (!moved) return;
-  fs::remove_all(fresh);
-  if (!fs::is_directory(fs::symlink_status(target))) throw fs::filesystem_error("cannot create", target, moved);
-  if (!written_by_granlab(target)) throw foreign();  // another runner made it first, or a user filled it meanwhile
 }
 
 FolderLock::FolderLock(const fs::path& dir, Mode mode, const std::string& name) {

@@ -53,9 +53,9 @@ void fail_output(const fs::path& partial, const fs::path& dir);
 
 // Creates a folder that collects granlab's folders (a campaign's, a report's plots)
 // when absent, with its marker; an existing folder is accepted when granlab wrote it or
-// when it is empty. ConfigError (naming `option`) otherwise. A folder it creates appears
-// with its whole marker (built beside, renamed into place), so that runners started
-// beside each other (MPI ranks, array tasks) can open and check it at once.
+// when it is empty. ConfigError (naming `option`) otherwise. Its marker appears whole
+// (written beside the folder, renamed into it), so that runners started beside each
+// other (MPI ranks, array tasks) can open and check it at once.
 void open_collection_folder(const fs::path& dir, const std::string& kind, const std::string& option = "-o");
 
 // Holds an exclusive lock on DIR/.granlab.lock for its life (processes forked meanwhile

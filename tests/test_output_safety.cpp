@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <atomic>
 #include <chrono>
@@ -212,4 +213,19 @@ TEST_CASE("a campaign folder appears with its whole marker, so runners that star
   CHECK(refused == 0);
   // nothing left beside the folders but the folders
   for (const auto& e : fs::directory_iterator(root)) CHECK(e.path().filename().string().front() == 'c');
+  // a user's empty folder is kept (marked, not replaced), and a name with a trailing slash
+  // marks the folder itself
+  const fs::path mine = root / "users_empty";
+  fs::create_directories(mine);
+  std::ofstream(root / "keep.txt") << "beside\n";
+  const auto inode = [](const fs::path& p) {
+    struct stat st {};
+    stat(p.c_str(), &st);
+    return st.st_ino;
+  };
+  const auto before = inode(mine);
+  open_collection_folder(fs::path(mine.string() + "/"), "campaign");
+  CHECK(inode(mine) == before);
+  CHECK(written_by_granlab(mine));
+  CHECK(read_text(root / "keep.txt") == "beside\n");
 }
