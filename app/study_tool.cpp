@@ -57,6 +57,7 @@ struct StudyRun {
   Json config, summary, band;
   Columns rows;
   double b_target = NAN, sigma3 = NAN, sphericity = NAN;
+  uint64_t packing_seed = 0;
   std::string shape;
   bool detected = false;
   double band_deg = NAN;
@@ -91,6 +92,7 @@ void read_factors(StudyRun& r, const Json& config) {
     }
   }
   const SpecimenDef& sp = def.specimen;
+  r.packing_seed = sp.seed;
   std::string name = sp.templates.empty() ? "" : sp.templates.front().first;
   double most = -1;
   for (const TemplateShare& m : sp.mix)
@@ -397,6 +399,27 @@ void Study::b_sweep() {
     v1 = both(compare(values(by_b.at(peak_b), phi_of), values(by_b.at(0), phi_of), +1, "rise to b " + num(peak_b, "%.2g")),
               compare(values(by_b.at(peak_b), phi_of), values(by_b.at(1), phi_of), +1, "excess over b = 1"));
     v1.why = "largest median at b " + num(top_b, "%.2g") + "; " + v1.why;
+  }
+  // where each packing seed peaks, over the seeds run at every b of the sweep
+  std::map<uint64_t, std::map<double, double>> by_seed;
+  for (const StudyRun& r : all) by_seed[r.packing_seed][r.b_target] = phi_of(r);
+  std::map<double, std::vector<uint64_t>> peaks;
+  for (const auto& [seed, curve] : by_seed) {
+    if (curve.size() != by_b.size() || curve.size() < 2) continue;
+    const auto top_of = std::max_element(curve.begin(), curve.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    peaks[top_of->first].push_back(seed);
+  }
+  if (!peaks.empty()) {
+    std::string tally;
+    Json peaks_json = Json::array();
+    for (const auto& [b, seeds] : peaks) {
+      std::string list;
+      for (uint64_t x : seeds) list += (list.empty() ? "" : ", ") + std::to_string(x);
+      tally += (tally.empty() ? "" : "; ") + num(b, "%.2g") + " (seed " + list + ")";
+      peaks_json.push_back({{"b", b}, {"seeds", seeds}});
+    }
+    v1.why += "; each seed's largest phi_max at b " + tally;
+    groups["b_sweep_peaks"] = peaks_json;
   }
   add("phi_b", "phi_max (deg) " + phis, v1);
 

@@ -120,8 +120,13 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   CHECK(study["claims"][23]["verdict"] == "not tested");
   CHECK(study["claims"][23]["why"].get<std::string>().find("of 2 seeds") != std::string::npos);
   CHECK(study["claims"][23]["granlab"].get<std::string>().find("plane_strain ") != std::string::npos);
-  // two seeds at b = 0 and 1: the rise to an interior peak cannot be tested, and says why
+  // two seeds at b = 0 and 1: the rise to an interior peak cannot be tested, and says why;
+  // where each seed peaks is told (both b of a seed are run)
   CHECK(study["claims"][0]["verdict"] == "not tested");
+  CHECK(study["claims"][0]["why"].get<std::string>().find("each seed's largest phi_max at b ") != std::string::npos);
+  size_t seeds_told = 0;
+  for (const Json& p : study["groups"]["b_sweep_peaks"]) seeds_told += p["seeds"].size();
+  CHECK(seeds_told == 2);
   // phi(b) with the criteria calibrated at granlab's own b = 0
   const auto t = test::CsvTable::read((dir / "study" / "figures" / "phi_b.csv").string());
   REQUIRE(t.rows.size() == 2);
