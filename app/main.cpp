@@ -182,6 +182,14 @@ int granlab_main(int argc, char** argv, bool mpi) {
       return granlab::mpi_release_workers(granlab::run_calibration(calibration_file, calibration_dir, cal_opt));
     }
     if (run->parsed()) {
+      if (mpi && granlab::mpi_rank() != 0) {
+        // a worker: runs what rank 0 hands out. Rank 0 alone reads and checks the campaign
+        // and its folder, so that no worker looks at the folder while rank 0 is opening it
+        // (nor repeats rank 0's errors)
+        granlab::CampaignOptions worker;
+        worker.threads = threads;
+        return granlab::mpi_serve(worker);
+      }
       granlab::check_output_folder(campaign_dir, {campaign_file});
       const granlab::Json campaign = granlab::read_json_file(campaign_file);
       auto runs = granlab::expand_campaign(campaign);

@@ -242,17 +242,16 @@ int mpi_all_status(int status) {
 
 int run_campaign_over_mpi(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                           const CampaignOptions& opt) {
+  if (mpi_rank() != 0) throw std::logic_error("run_campaign_over_mpi is rank 0's: the other ranks call mpi_serve");
+  open_collection_folder(dir, "campaign");
   int status = 0;
-  if (mpi_rank() == 0) {
-    open_collection_folder(dir, "campaign");
+  {
     // held shared to the end, so that a one-machine runner never starts on it meanwhile
     const FolderLock lock(dir, FolderLock::Mode::shared);
     int size = 1;
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     std::fprintf(stderr, "granlab run: %zu run(s) over %d MPI rank(s)\n", runs.size(), size - 1);
     status = mpi_release_workers(mpi_dispatch(runs, campaign, dir, opt));
-  } else {
-    status = mpi_serve(opt);
   }
   finish_mpi();
   return status;

@@ -25,8 +25,10 @@ bool started_under_mpi(int& argc, char**& argv);
 // The rank (0 when not under MPI).
 int mpi_rank();
 
-// Runs the campaign over the ranks; every rank returns the campaign's status (0 when
-// every run completed). Call only when started_under_mpi; finalises MPI.
+// Rank 0's part of a campaign over the ranks, the others being in mpi_serve: hands out
+// the runs and returns the campaign's status (0 when every run completed), which
+// mpi_serve returns on every other rank. Call only when started_under_mpi; finalises
+// MPI.
 int run_campaign_over_mpi(const std::vector<CampaignRun>& runs, const Json& campaign, const std::string& dir,
                           const CampaignOptions& opt);
 
