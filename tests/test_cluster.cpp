@@ -186,6 +186,23 @@ TEST_CASE("mpirun -n 3 spreads a campaign over its ranks with the local runner's
   same_bytes_as_local(d, d / "killed");
 }
 
+TEST_CASE("mpirun -n 3 with bad input exits 2 with one message, writing nothing", "[mpi][campaign]") {
+  // rank 0 alone reads the campaign; the workers wait for orders and are ended with it
+  const fs::path d = scratch("cluster", "mpi_bad");
+  std::ofstream(d / "bad.json") << R"({"material": 3})";
+  if (geteuid() == 0) setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1), setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  const int rc = wait_status(start_program({GRANLAB_TEST_MPIEXEC, "--oversubscribe", "-n", "3", GRANLAB_BINARY, "run",
+                                            "bad.json", "-q", "-t", "1", "-o", "out"},
+                                           d, d / "bad.log", d / "bad.log"));
+  const std::string log = read_text(d / "bad.log");
+  INFO(log);
+  CHECK(rc == 2);
+  size_t said = 0;
+  for (size_t at = log.find("granlab: bad input: /material"); at != std::string::npos; at = log.find("granlab: bad input: /material", at + 1)) ++said;
+  CHECK(said == 1);
+  CHECK_FALSE(fs::exists(d / "out"));
+}
+
 TEST_CASE("mpirun -n 3 granlab calibrate hands its evaluations to the ranks with the local calibration's bytes, and a rank killed then a rerun gives them too",
           "[mpi][calibrate]") {
   const fs::path d = scratch("cluster", "mpi_calibrate");
