@@ -447,7 +447,9 @@ void Study::b_sweep() {
   }
   for (const StudyRun& r : runs("plane_strain"))
     if (r.detected) ++n1, prism += r.pattern == "prism";
-  Verdict v4{"not tested", "no detected band at b = 0 or at b > 0"};
+  Verdict v4{"not tested", n0 == 0 && n1 == 0 ? "no detected band at b = 0 nor at b > 0"
+                           : n0 == 0            ? "no detected band at b = 0 (" + std::to_string(n1) + " at b > 0 and in plane strain)"
+                                                : "no detected band at b > 0 nor in plane strain"};
   if (n0 > 0 && n1 > 0) {
     const bool ok = 2 * pyr0 > n0 && 2 * prism > n1;
     v4 = {ok ? "agrees" : "does not agree", "pyramid in " + std::to_string(pyr0) + " of " + std::to_string(n0) +
