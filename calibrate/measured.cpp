@@ -1,6 +1,8 @@
 // calibrate/measured.cpp -- see measured.hpp.
 #include "measured.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <fstream>
 #include <optional>
@@ -15,13 +17,39 @@ std::string trim(const std::string& s) {
   return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
 }
 
+// The cells of a CSV line (RFC 4180): a cell in double quotes may hold commas, and a
+// doubled quote inside it is one quote; cells are trimmed of blanks outside the quotes.
 std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream ss(line);
-  std::string c;
-  while (std::getline(ss, c, ',')) cells.push_back(trim(c));
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  std::vector<std::string> cells(1);
+  bool quoted = false, was_quoted = false;
+  std::string* cell = &cells.back();
+  for (size_t k = 0; k < line.size(); ++k) {
+    const char ch = line[k];
+    if (quoted) {
+      if (ch != '"') *cell += ch;
+      else if (k + 1 < line.size() && line[k + 1] == '"') *cell += '"', ++k;
+      else quoted = false;
+    } else if (ch == '"' && trim(*cell).empty() && !was_quoted) {
+      quoted = was_quoted = true, cell->clear();
+    } else if (ch == ',') {
+      if (!was_quoted) *cell = trim(*cell);
+      cells.emplace_back(), cell = &cells.back(), was_quoted = false;
+    } else if (!was_quoted || (ch != ' ' && ch != '\t' && ch != '\r')) {
+      *cell += ch;
+    }
+  }
+  if (!was_quoted) *cell = trim(*cell);
   return cells;
+}
+
+bool same_name(const std::string& a, const std::string& b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
+bool starts_with_name(const std::string& s, const std::string& prefix) {
+  return s.size() >= prefix.size() && same_name(s.substr(0, prefix.size()), prefix);
 }
 
 // A CSV table: its header and rows, with the line number of each row.
@@ -38,16 +66,16 @@ struct Table {
   };
   std::optional<Column> find(const std::string& name) const {
     for (size_t k = 0; k < header.size(); ++k)
-      if (header[k] == name) return Column{static_cast<int>(k), 1};
+      if (same_name(header[k], name)) return Column{static_cast<int>(k), 1};
     return std::nullopt;
   }
   std::optional<Column> stress(const std::string& base, bool required) const {
     for (size_t k = 0; k < header.size(); ++k) {
-      if (header[k].rfind(base + "_", 0) != 0) continue;
+      if (!starts_with_name(header[k], base + "_")) continue;
       const std::string unit = header[k].substr(base.size() + 1);
-      if (unit == "kPa") return Column{static_cast<int>(k), 1e3};
-      if (unit == "MPa") return Column{static_cast<int>(k), 1e6};
-      if (unit == "Pa") return Column{static_cast<int>(k), 1};
+      if (same_name(unit, "kPa")) return Column{static_cast<int>(k), 1e3};
+      if (same_name(unit, "MPa")) return Column{static_cast<int>(k), 1e6};
+      if (same_name(unit, "Pa")) return Column{static_cast<int>(k), 1};
       throw DataError(file, header_line, "column " + header[k] + ": unknown stress unit \"" + unit + "\" (expected " +
                                              base + "_kPa, " + base + "_MPa or " + base + "_Pa)");
     }
@@ -57,7 +85,7 @@ struct Table {
   Column percent(const std::string& base) const {
     if (auto c = find(base + "_pct")) return {c->index, 0.01};
     for (const std::string& h : header)
-      if (h.rfind(base, 0) == 0)
+      if (starts_with_name(h, base))
         throw DataError(file, header_line, "column " + h + ": expected " + base + "_pct (percent)");
     throw DataError(file, header_line, "no column " + base + "_pct");
   }
@@ -68,11 +96,12 @@ struct Table {
   double number(const std::pair<long, std::vector<std::string>>& row, const Column& c) const {
     if (c.index >= static_cast<int>(row.second.size()))
       throw DataError(file, row.first, "the row has no column " + header[c.index]);
-    const std::string& s = row.second[c.index];
+    const std::string& cell = row.second[c.index];
+    const std::string s = cell.size() > 1 && cell[0] == '+' ? cell.substr(1) : cell;  // from_chars takes no '+'
     double v = 0;
     const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v))
-      throw DataError(file, row.first, header[c.index] + ": expected a number, found \"" + s + "\"");
+      throw DataError(file, row.first, header[c.index] + ": expected a number, found \"" + cell + "\"");
     return v * c.to_si;
   }
 };
@@ -86,13 +115,17 @@ Table read_table(const std::string& file) {
   long n = 0;
   while (std::getline(in, line)) {
     ++n;
+    if (n == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte order mark
     const std::string s = trim(line);
     if (s.empty() || s[0] == '#') continue;
+    std::vector<std::string> cells = split(s);
+    // a row of empty cells (",,,," as spreadsheets write below a table) holds nothing
+    if (std::all_of(cells.begin(), cells.end(), [](const std::string& c) { return c.empty(); })) continue;
     if (t.header.empty()) {
-      t.header = split(s);
+      t.header = std::move(cells);
       t.header_line = n;
     } else {
-      t.rows.emplace_back(n, split(s));
+      t.rows.emplace_back(n, std::move(cells));
     }
   }
   if (t.header.empty()) throw DataError(file, 0, "no header line");
@@ -141,11 +174,15 @@ std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>
   const Table::Column id = p.required("test_id"), e0 = p.required("e0");
   const Table::Column s0 = *p.stress("sigma_r0", true);
   const std::optional<Table::Column> dr = p.find("Dr0_pct");
-  std::map<std::string, bool> in_programme;
+  std::map<std::string, long> in_programme;  // a test's programme line
   for (const auto& row : p.rows) {
-    if (id.index >= static_cast<int>(row.second.size())) throw DataError(programme_file, row.first, "no test_id");
+    if (id.index >= static_cast<int>(row.second.size()) || row.second[id.index].empty())
+      throw DataError(programme_file, row.first, "no test_id");
     const std::string name = row.second[id.index];
-    in_programme[name] = true;
+    if (in_programme.count(name))
+      throw DataError(programme_file, row.first,
+                      "test " + name + " has a second programme row (the first on line " + std::to_string(in_programme[name]) + ")");
+    in_programme[name] = row.first;
     auto it = tests.find(name);
     if (it == tests.end()) continue;  // a programme may list more tests than the curves hold
     it->second.sigma3_0 = p.number(row, s0);

@@ -13,6 +13,10 @@
 // Programme file: test_id, sigma_r0_* (stress at the start of shearing), e0; optional
 // Dr0_pct (relative density, percent); other columns are ignored.
 //
+// Read as spreadsheets write CSV: a UTF-8 byte order mark, CRLF line ends, cells in
+// double quotes (RFC 4180), a '+' before a number, rows of empty cells and column names
+// in any letter case are all taken; a test with two programme rows is an error.
+//
 // Internally: strains as fractions, eps_v dilation positive (seed 004 eq. 14, as the
 // engine's macro.csv), stresses in Pa. Errors (DataError) name the file and line.
 #pragma once

@@ -142,6 +142,43 @@ TEST_CASE("bad measured files name the file and line", "[calibrate]") {
   CHECK(ok.at("A").curve.sigma2.front() == 1e5);
 }
 
+TEST_CASE("measured files as spreadsheets write them read as the plain format", "[calibrate]") {
+  const fs::path d = scratch("calibrate", "spreadsheet_files");
+  const std::string plain_curves = "# a test\ntest_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,0,0,100,100\nA,1.5,-0.25,100,250.5\n";
+  const std::string plain_programme = "test_id,sigma_r0_kPa,e0,Dr0_pct\nA,100,0.7,80\n";
+  const auto plain = read_measured({write(d, "c.csv", plain_curves).string()}, write(d, "p.csv", plain_programme).string(),
+                                   EpsVSign::contraction_positive);
+  // a byte order mark, CRLF, quoted cells (one holding a comma in the test's name),
+  // '+' signs, names in other letter cases, a trailing empty column and empty rows
+  const std::string curves = "\xEF\xBB\xBF# a test\r\n\"Test_ID\",\"eps_a_pct\",EPS_V_PCT,sigma_r_kpa,sigma_v_KPA,\r\n"
+                             "\"A, dense\",\"0\",0,+100,100,\r\n\"A, dense\", 1.5 ,-0.25,100,\"+250.5\",\r\n,,,,,\r\n";
+  const std::string programme = "\xEF\xBB\xBFtest_id,Sigma_R0_kPa,e0,dr0_pct\r\n\"A, dense\",100,\"0.7\",80\r\n,,,\r\n";
+  const auto sheet = read_measured({write(d, "c2.csv", curves).string()}, write(d, "p2.csv", programme).string(),
+                                   EpsVSign::contraction_positive);
+  REQUIRE(sheet.size() == 1);
+  const MeasuredTest& a = plain.at("A");
+  const MeasuredTest& b = sheet.at("A, dense");
+  CHECK(b.curve.eps_a == a.curve.eps_a);
+  CHECK(b.curve.eps_v == a.curve.eps_v);
+  CHECK(b.curve.sigma1 == a.curve.sigma1);
+  CHECK(b.curve.sigma3 == a.curve.sigma3);
+  CHECK(b.sigma3_0 == a.sigma3_0);
+  CHECK(b.e0 == a.e0);
+  CHECK(b.relative_density == a.relative_density);
+  // a quote doubled inside a quoted cell is one quote
+  const auto quote = read_measured({write(d, "c3.csv", "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\n\"T\"\"1\",0,0,100,100\n").string()},
+                                   write(d, "p3.csv", "test_id,sigma_r0_kPa,e0\n\"T\"\"1\",100,0.7\n").string(), EpsVSign::dilation_positive);
+  CHECK(quote.count("T\"1") == 1);
+  // a test with two programme rows is refused, naming both lines
+  try {
+    read_measured({(d / "c.csv").string()}, write(d, "p4.csv", "test_id,sigma_r0_kPa,e0\nA,100,0.7\nA,200,0.8\n").string(),
+                  EpsVSign::dilation_positive);
+    FAIL("no error");
+  } catch (const DataError& e) {
+    CHECK(std::string(e.what()) == (d / "p4.csv").string() + ":3: test A has a second programme row (the first on line 2)");
+  }
+}
+
 TEST_CASE("the trace names a planted effect, none for noise, unexplained for what no candidate moves", "[calibrate]") {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> n01(0, 1);
