@@ -106,6 +106,7 @@ class Laboratory {
         }
       }
     }
+    if (!def_.b_pointer.empty()) c[Json::json_pointer(def_.b_pointer)] = def_.measured_b.at(id);
     if (!def_.axial_strain_pointer.empty()) c[Json::json_pointer(def_.axial_strain_pointer)] = def_.max_axial_strain;
     c[Json::json_pointer(def_.seed_pointer)] = seed;
     return c;

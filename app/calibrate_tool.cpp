@@ -296,6 +296,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
       const auto& r0 = runs.front();
       mapping[t] = {{"role", role}, {"sigma3_Pa", data.at(t).sigma3_0}, {"e0_measured", data.at(t).e0},
                     {"initial_state_value", def.initial_state.pointer.empty() ? Json(nullptr) : Json(lab.initial_state_value(data.at(t)))},
+                    {"b_measured", def.measured_b.at(t)}, {"b_model", def.b_pointer.empty() ? def.model_b : def.measured_b.at(t)},
                     {"e0_model", r0 ? r0->summary.value("e0", NAN) : NAN},
                     {"kappa", r0 ? r0->summary.value("kappa", NAN) : NAN},
                     {"inertial_number", r0 ? r0->summary.value("inertial_number", NAN) : NAN},

@@ -67,6 +67,21 @@ double interpolate(const std::vector<double>& x, const std::vector<double>& y, d
   return y[k - 1] + t * (y[k] - y[k - 1]);
 }
 
+double measured_b(const TriaxialCurve& c) {
+  if (c.sigma2.empty()) return 0;
+  double q_max = 0;
+  for (size_t i = 0; i < c.size(); ++i) q_max = std::max(q_max, c.sigma1[i] - c.sigma3[i]);
+  if (!(q_max > 0)) return NAN;
+  std::vector<double> b;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const double q = c.sigma1[i] - c.sigma3[i];
+    if (q >= 0.2 * q_max) b.push_back((c.sigma2[i] - c.sigma3[i]) / q);
+  }
+  std::sort(b.begin(), b.end());
+  const size_t m = b.size() / 2;
+  return b.size() % 2 ? b[m] : 0.5 * (b[m - 1] + b[m]);
+}
+
 CurveFeatures curve_features(const TriaxialCurve& full, double max_strain) {
   const TriaxialCurve c = clipped(full, max_strain);
   const size_t n = c.size();

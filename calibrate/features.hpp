@@ -51,6 +51,12 @@ CurveFeatures curve_features(const TriaxialCurve& c, double max_strain);
 // Linear interpolation of column `y` of a curve at axial strain `e` (clamped to its ends).
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double e);
 
+// The intermediate principal stress ratio b = (s2 - s3) / (s1 - s3) a curve was sheared
+// at: the median over its records whose deviator s1 - s3 is at least a fifth of its
+// largest (below, b is the ratio of two small numbers); 0 for a curve without sigma2
+// (conventional triaxial compression, s2 = s3); NaN when no record has a deviator.
+double measured_b(const TriaxialCurve& c);
+
 // How far a model curve lies from a measured one: the RMS of the differences at the
 // measured strains in (0, min(max_strain, the model's last strain)], each normalised by
 // the measured curve's range there (at least 0.1 for the ratio and 1e-3 for eps_v).

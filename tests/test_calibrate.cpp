@@ -331,6 +331,58 @@ TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the
   CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("/fit/max_evaluation: unknown key"));
 }
 
+TEST_CASE("true triaxial data: each test's b read from its sigma_2 and set in its run, or refused without the pointer", "[calibrate]") {
+  const fs::path d = scratch("calibrate", "true_triaxial");
+  for (const char* f : {"rolling.json", "rolling_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  // the rolling set with sigma_2 = sigma_3 + b (sigma_1 - sigma_3): b = 0.5 at 100 and 200
+  // kPa, 0.25 at 300 kPa (b is read where the deviator is at least a fifth of its largest)
+  const auto plain = read_measured({(kData / "rolling.csv").string()}, (d / "rolling_programme.csv").string(),
+                                   EpsVSign::dilation_positive);
+  std::ofstream out(d / "tt.csv");
+  out << "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa,sigma_2_kPa\n";
+  for (const auto& [id, t] : plain) {
+    const double b = id == "rolling_300kPa" ? 0.25 : 0.5;
+    for (size_t i = 0; i < t.curve.size(); ++i) {
+      const double s1 = t.curve.sigma1[i] / 1e3, s3 = t.curve.sigma3[i] / 1e3;
+      out << id << ',' << 100 * t.curve.eps_a[i] << ',' << 100 * t.curve.eps_v[i] << ',' << s3 << ',' << s1 << ','
+          << (i == 0 ? s3 + 0.9 * (s1 - s3) : s3 + b * (s1 - s3)) << '\n';  // a first record's b is ignored
+    }
+  }
+  out.close();
+  Json cfg = read_json_file((d / "rolling.json").string());
+  cfg["measured"]["curves"] = "tt.csv";
+  cfg["measured"]["eps_v"] = "dilation_positive";
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  // the model shears at b = 0 (triaxial compression): the tests' b need the pointer
+  CHECK_THROWS_WITH(read_calibration((d / "c.json").string()),
+                    Catch::Contains("/model: test rolling_100kPa was sheared at b = 0.500 (its sigma_2 column), the model at b = 0.000: give \"b\""));
+  // a pointer that does not set a true triaxial b is refused
+  cfg["model"]["b"] = "/stages/3/inertial_number";
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("/model/b: setting it does not set the shear stage's b"));
+  // with the model's shear stage true triaxial and the pointer, each run takes its test's b
+  Json model = read_json_file((d / "model.json").string());
+  model["stages"][3]["path"] = "true_triaxial";
+  model["stages"][3]["b"] = 0.0;
+  std::ofstream(d / "model.json") << model.dump(1);
+  cfg["model"]["b"] = "/stages/3/b";
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  const CalibrationDef def = read_calibration((d / "c.json").string());
+  CHECK(def.measured_b.at("rolling_100kPa") == Approx(0.5).margin(1e-9));
+  CHECK(def.measured_b.at("rolling_300kPa") == Approx(0.25).margin(1e-9));
+  const auto data = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
+  const calibration::Laboratory lab(def, data, d / "out", CalibrateOptions{});
+  CHECK(lab.test_config({}, "rolling_200kPa", 5)["stages"][3]["b"] == Approx(0.5).margin(1e-9));
+  CHECK(lab.test_config({}, "rolling_300kPa", 5)["stages"][3]["b"] == Approx(0.25).margin(1e-9));
+  // conventional triaxial data (no sigma_2) is b = 0: a model at b = 0.5 without the pointer is refused
+  cfg["measured"]["curves"] = (kData / "rolling.csv").string();
+  cfg["model"].erase("b");
+  model["stages"][3]["b"] = 0.5;
+  std::ofstream(d / "model.json") << model.dump(1);
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("(no sigma_2 column: conventional triaxial compression)"));
+}
+
 TEST_CASE("a data set converted by a user, Toyoura sand, reads unchanged: stresses from R, sign and units as declared", "[calibrate][example]") {
   // examples/calibration/toyoura/: the three digitised Toyoura tests of ../shared/data,
   // converted by its convert.py into the documented format (sigma_v = R sigma_r), with a

@@ -3,6 +3,7 @@
 
 #include "run_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -71,6 +72,49 @@ std::vector<std::string> file_list(const JsonNode& n, const fs::path& base) {
   return files;
 }
 
+// The b the model shears at: the last shear stage's, when it holds one (a true triaxial
+// path); NaN for a path whose b is an outcome (plane strain, constant volume).
+double model_b(const Json& campaign) {
+  const RunDef r = read_run(campaign);
+  double b = NAN;
+  for (const StageDef& st : r.stages)
+    if (const auto* sh = std::get_if<ShearDef>(&st)) b = sh->true_triaxial() ? sh->b_target() : NAN;
+  return b;
+}
+
+// model.b: each used test's b from its curve, and the pointer that sets it in the model.
+// Without the pointer, a test sheared at another b than the model's is refused: its
+// curves would be compared with a path it did not follow.
+void read_b_mapping(const JsonNode& mo, const std::map<std::string, MeasuredTest>& measured, const JsonNode& tests,
+                    CalibrationDef& d) {
+  for (auto it = tests.json().begin(); it != tests.json().end(); ++it) {
+    const double b = measured_b(measured.at(it.key()).curve);
+    if (!std::isfinite(b) || b < -0.05 || b > 1.05)
+      throw ConfigError(tests.child_path(it.key()), "its sigma_2 column gives no b within [0, 1] (measured " + std::to_string(b) + ")");
+    d.measured_b[it.key()] = std::clamp(b, 0.0, 1.0);
+  }
+  const double own = d.model_b = model_b(d.campaign);
+  if (mo.has("b")) {
+    d.b_pointer = mo.string("b");
+    expect_number_at(mo.at("b"), d.campaign, d.b_pointer);
+    Json probe = d.campaign;
+    probe[Json::json_pointer(d.b_pointer)] = 0.375;
+    if (model_b(probe) != 0.375)
+      mo.at("b").fail("setting it does not set the shear stage's b (expected the b of a \"true_triaxial\" shear stage)");
+    return;
+  }
+  if (!std::isfinite(own)) return;
+  for (const auto& [id, b] : d.measured_b)
+    if (std::abs(b - own) > 0.05) {
+      const bool has2 = !measured.at(id).curve.sigma2.empty();
+      char msg[320];
+      std::snprintf(msg, sizeof msg, "test %s was sheared at b = %.3f (%s), the model at b = %.3f: give \"b\", "
+                    "the pointer to the model's shear-stage b, so that each test runs at its own", id.c_str(), b,
+                    has2 ? "its sigma_2 column" : "no sigma_2 column: conventional triaxial compression", own);
+      mo.fail(msg);
+    }
+}
+
 }  // namespace
 
 CalibrationDef read_calibration(const std::string& file) {
@@ -102,7 +146,8 @@ CalibrationDef read_calibration(const std::string& file) {
     if (!measured.count(it.key())) throw ConfigError(tests.child_path(it.key()), "no such test in the curve files");
 
   const JsonNode mo = root.at("model");
-  mo.allow_only({"campaign", "campaign_file", "sigma3", "initial_state", "stiffness", "axial_strain", "seed", "fit_seeds", "noise_seeds"});
+  mo.allow_only({"campaign", "campaign_file", "sigma3", "initial_state", "stiffness", "b", "axial_strain", "seed", "fit_seeds",
+                 "noise_seeds"});
   if (mo.has("campaign") == mo.has("campaign_file")) mo.fail("give either \"campaign\" or \"campaign_file\"");
   d.campaign = mo.has("campaign") ? mo.at("campaign").json() : read_json_file(file_list(mo.at("campaign_file"), base).front());
   if (d.campaign.is_object() && d.campaign.contains("sweep"))
@@ -155,6 +200,7 @@ CalibrationDef read_calibration(const std::string& file) {
       }
     }
   }
+  read_b_mapping(mo, measured, tests, d);
   if (mo.has("axial_strain")) {
     d.axial_strain_pointer = mo.string("axial_strain");
     expect_number_at(mo.at("axial_strain"), d.campaign, d.axial_strain_pointer);

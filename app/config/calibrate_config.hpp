@@ -21,6 +21,10 @@
 //     "stiffness": {"pointers": ["/material/kn", "/material/ks"], "kappa": 1e4, "d50": m}
 //                                             // optional: scale those stiffnesses so that
 //                                             // kappa = kn / (sigma3 d50) at every test's sigma3
+//     "b": "/stages/3/b",                     // optional: set to the test's measured b =
+//                                             // (s2 - s3) / (s1 - s3) (its sigma_2 column; 0
+//                                             // without one); required when a test's measured b
+//                                             // differs from the model's own by over 0.05
 //     "axial_strain": "/stages/3/axial_strain",  // optional: set to fit.max_axial_strain
 //     "seed": "/specimen/seed",               // the packing seed's pointer (default)
 //     "fit_seeds": [5, 6],                    // every evaluation runs each test on these packings
@@ -56,6 +60,8 @@
 #include "../../calibrate/measured.hpp"
 #include "json_reader.hpp"
 
+#include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -97,6 +103,9 @@ struct CalibrationDef {
   InitialStateDef initial_state;
   StiffnessDef stiffness;
   std::string axial_strain_pointer;
+  std::string b_pointer;               // empty: the model's own b for every test
+  std::map<std::string, double> measured_b;  // each test's b, read from its curve
+  double model_b = NAN;                // the model's own b (NaN: its path has none)
   std::string seed_pointer = "/specimen/seed";
   std::vector<long> fit_seeds;  // default: the campaign's seed
   std::vector<long> noise_seeds = {101, 102};
