@@ -87,6 +87,24 @@ Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int 
   return judge(sa.mean - sb.mean, se, dof, sign, what);
 }
 
+Verdict stratified_compare(const std::vector<std::pair<std::vector<double>, std::vector<double>>>& strata, int sign,
+                           const std::string& what) {
+  double sum_wd = 0, sum_w = 0, ss = 0;
+  int n_all = 0, n_groups = 0;
+  for (const auto& [a, b] : strata) {
+    const Spread sa = spread_of(a), sb = spread_of(b);
+    for (const Spread* s : {&sa, &sb})
+      if (s->n > 0) n_all += s->n, ++n_groups, ss += s->n > 1 ? (s->n - 1) * s->var : 0;
+    if (sa.n > 0 && sb.n > 0) {
+      const double w = static_cast<double>(sa.n) * sb.n / (sa.n + sb.n);
+      sum_wd += w * (sa.mean - sb.mean), sum_w += w;
+    }
+  }
+  if (!(sum_w > 0)) return {"not tested", "no stratum with runs on both sides"};
+  const int dof = n_all - n_groups;
+  return judge(sum_wd / sum_w, dof > 0 ? std::sqrt(ss / dof / sum_w) : NAN, dof, sign, what);
+}
+
 // The least-squares slope of y on x over every run, expected with `sign`.
 Verdict trend(const std::vector<double>& x, const std::vector<double>& y, int sign, const std::string& what) {
   std::vector<std::pair<double, double>> p;

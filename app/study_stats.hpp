@@ -45,6 +45,15 @@ Verdict judge(double effect, double se, int dof, int sign, const std::string& wh
 Verdict compare(const std::vector<double>& a, const std::vector<double>& b, int sign, const std::string& what);
 // The slope of y on x over the pairs where both are finite, expected with `sign`.
 Verdict trend(const std::vector<double>& x, const std::vector<double>& y, int sign, const std::string& what);
+// One pair of groups (a, b) per stratum, e.g. the runs with and without a detected band
+// at one b: the difference mean(a) - mean(b) within each stratum with runs on both
+// sides, pooled with weights n_a n_b / (n_a + n_b) (each stratum's inverse variance), its
+// standard error s / sqrt(sum of the weights) with the seeds' scatter s pooled within
+// every non-empty group (a stratum with one side only adds to s, not to the effect);
+// expected with `sign`. The Mantel-Haenszel-like difference that leaves the strata's own
+// effect (b's) out of the comparison.
+Verdict stratified_compare(const std::vector<std::pair<std::vector<double>, std::vector<double>>>& strata, int sign,
+                           const std::string& what);
 // Both must agree; the worse verdict otherwise.
 Verdict both(const Verdict& a, const Verdict& b);
 

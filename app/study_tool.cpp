@@ -358,6 +358,7 @@ class Study {
     const ClaimText& t = claim_text(id);
     claims.push_back({t.source, t.claim, granlab, t.paper, v});
   }
+  std::string band_split(const std::map<double, Group>& by_b);
   Group ctc() const {
     Group g;
     for (const StudyRun& r : runs("b_sweep"))
@@ -369,6 +370,31 @@ class Study {
   fs::path fig_;
   bool plots_;
 };
+
+// The laboratory's reading of fig. 9 (Ochiai & Lade 1983) is that a band, forming before
+// the peak at high b, lowers phi_max there. Tested where the runs allow: the runs with a
+// detected band against those without at the same b (stratified_compare over b), and
+// phi_max over the banded runs alone per b, whether they rise or fall with b. Kept as
+// groups.b_sweep_band_split; returned as text for the phi(b) row.
+std::string Study::band_split(const std::map<double, Group>& by_b) {
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> strata;
+  std::string banded;
+  Json split = Json::array();
+  for (const auto& [b, g] : by_b) {
+    auto& [with, without] = strata.emplace_back();
+    for (const StudyRun* r : g) (r->detected ? with : without).push_back(phi_of(*r));
+    const Spread sw = spread_of(with);
+    if (sw.n > 0) banded += (banded.empty() ? "" : "; ") + text(sw) + " at b " + num(b, "%.2g");
+    split.push_back({{"b", b}, {"with_band", to_json(sw)}, {"without_band", to_json(spread_of(without))}});
+  }
+  groups["b_sweep_band_split"] = split;
+  std::string out;
+  const Verdict v = stratified_compare(strata, -1, "phi_max difference (deg)");
+  if (v.why.rfind("no stratum", 0) != 0)  // some b has runs with and without a band
+    out += "; runs with a detected band against those without at the same b: " + v.why;
+  if (!banded.empty()) out += "; phi_max of the runs with a band alone: " + banded;
+  return out;
+}
 
 void Study::b_sweep() {
   if (missing("b_sweep")) return;
@@ -421,6 +447,7 @@ void Study::b_sweep() {
     v1.why += "; each seed's largest phi_max at b " + tally;
     groups["b_sweep_peaks"] = peaks_json;
   }
+  v1.why += band_split(by_b);
   add("phi_b", "phi_max (deg) " + phis, v1);
 
   std::vector<double> bs, ps, as;

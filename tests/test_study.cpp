@@ -127,6 +127,10 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   size_t seeds_told = 0;
   for (const Json& p : study["groups"]["b_sweep_peaks"]) seeds_told += p["seeds"].size();
   CHECK(seeds_told == 2);
+  // runs with and without a band split at each b, every run on one side
+  REQUIRE(study["groups"]["b_sweep_band_split"].size() == 2);
+  for (const Json& g : study["groups"]["b_sweep_band_split"])
+    CHECK(g["with_band"]["n"].get<int>() + g["without_band"]["n"].get<int>() == 2);  // seeds 1 and 2
   // phi(b) with the criteria calibrated at granlab's own b = 0
   const auto t = test::CsvTable::read((dir / "study" / "figures" / "phi_b.csv").string());
   REQUIRE(t.rows.size() == 2);

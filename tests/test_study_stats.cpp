@@ -81,3 +81,29 @@ TEST_CASE("a study's range over seeds is by nearest rank and its verdicts weigh 
   CHECK(judge(4.1, 1, 1, +1, "a").word == "not resolved");
   CHECK(judge(4.1, 1, 8, +1, "a").word == "agrees");
 }
+
+TEST_CASE("a difference within strata is pooled by n_a n_b / (n_a + n_b) and weighed by the scatter within every group", "[study]") {
+  using namespace granlab::study;
+  // stratum 1: 2.0 - 1.0 = 1 (weight 2 * 2 / 4 = 1); stratum 2: 5 - 3 = 2 (weight 1 * 2 / 3);
+  // stratum 3 has one side only: its scatter counts, its mean does not. Effect
+  // (1 + 4/3) / (5/3) = 1.4; within-group sums of squares 2 + 2 + 0 + 2 + 2 = 8 over
+  // 9 - 5 = 4 dof, s^2 = 2, se = sqrt(2 / (5/3)) = 1.095, t = 1.28 under the bar 2.776.
+  const std::vector<std::pair<std::vector<double>, std::vector<double>>> strata = {
+      {{1, 3}, {0, 2}}, {{5}, {2, 4}}, {{}, {10, 12}}};
+  const Verdict v = stratified_compare(strata, +1, "d");
+  INFO(v.why);
+  CHECK(v.word == "not resolved");
+  CHECK(v.why.find("d +1.4 +- 1.1 (t +1.3 on 4 dof, bar 2.78)") == 0);
+  // the strata's own offsets (10 here) do not enter: the same data with stratum 2 shifted
+  // by +10 on both sides gives the same verdict, where pooling all runs would not
+  const std::vector<std::pair<std::vector<double>, std::vector<double>>> shifted = {
+      {{1, 3}, {0, 2}}, {{15}, {12, 14}}, {{}, {10, 12}}};
+  CHECK(stratified_compare(shifted, +1, "d").why == v.why);
+  // tighter groups resolve it, against the sign too
+  const std::vector<std::pair<std::vector<double>, std::vector<double>>> tight = {
+      {{1.9, 2.1}, {0.9, 1.1}}, {{5}, {2.9, 3.1}}, {{}, {10, 10.2}}};
+  CHECK(stratified_compare(tight, +1, "d").word == "agrees");
+  CHECK(stratified_compare(tight, -1, "d").word == "does not agree");
+  // no stratum with both sides
+  CHECK(stratified_compare({{{1, 2}, {}}, {{}, {3, 4}}}, +1, "d").word == "not tested");
+}
