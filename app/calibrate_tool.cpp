@@ -67,6 +67,7 @@ double noise_floor(int feature) {
 int run_calibration(const std::string& file, const std::string& dir_name, const CalibrateOptions& opt) {
   const CalibrationDef def = read_calibration(file);
   const auto data = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
+  for (const std::string& n : def.data_notes) std::fprintf(stderr, "granlab calibrate: %s\n", n.c_str());
   const fs::path dir = output_path(dir_name);
   open_collection_folder(dir, "calibration");
   const FolderLock lock(dir);
@@ -296,7 +297,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
       const auto& r0 = runs.front();
       mapping[t] = {{"role", role}, {"sigma3_Pa", data.at(t).sigma3_0}, {"e0_measured", data.at(t).e0},
                     {"initial_state_value", def.initial_state.pointer.empty() ? Json(nullptr) : Json(lab.initial_state_value(data.at(t)))},
-                    {"b_measured", def.measured_b.at(t)}, {"b_model", def.b_pointer.empty() ? def.model_b : def.measured_b.at(t)},
+                    {"rows_left_out", data.at(t).rows_left_out}, {"b_measured", def.measured_b.at(t)}, {"b_model", def.b_pointer.empty() ? def.model_b : def.measured_b.at(t)},
                     {"e0_model", r0 ? r0->summary.value("e0", NAN) : NAN},
                     {"kappa", r0 ? r0->summary.value("kappa", NAN) : NAN},
                     {"inertial_number", r0 ? r0->summary.value("inertial_number", NAN) : NAN},
@@ -308,6 +309,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["mapping"] = mapping;
   out["mapping_note"] = "the laboratory's grains are far smaller than the model's: the model keeps the dimensionless "
                         "groups (kappa = Kn / (p d50), the inertial number I, and e0 or Dr), not the sizes";
+  out["data_notes"] = def.data_notes;
   out["runs"] = lab.used();
 
   CalibrationCurves curves;

@@ -172,6 +172,7 @@ int granlab_main(int argc, char** argv, bool mpi) {
       granlab::check_output_folder(calibration_dir, {calibration_file});
       if (check_only) {
         const granlab::CalibrationDef d = granlab::read_calibration(calibration_file);
+        for (const std::string& n : d.data_notes) std::fprintf(stderr, "granlab calibrate: %s\n", n.c_str());
         std::fprintf(stderr, "granlab calibrate: %zu train and %zu validate test(s), %zu declared parameter(s), %zu candidate effect(s): valid\n",
                      d.train.size(), d.validate.size(), d.declared.size(), d.effects.size());
         return 0;

@@ -156,20 +156,27 @@ std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>
         tests[name].id = name;
         last = name;
       }
-      TriaxialCurve& c = tests[name].curve;
-      const double e = t.number(row, ea);
-      if (!c.eps_a.empty() && e < c.eps_a.back())
-        throw DataError(file, row.first, "eps_a_pct runs backwards in test " + name + " (monotonic loading expected)");
-      const double s1 = t.number(row, sv), s3 = t.number(row, sr);
+      MeasuredTest& m = tests[name];
+      TriaxialCurve& c = m.curve;
+      const double e = t.number(row, ea), v = t.number(row, ev);
+      const double s1 = t.number(row, sv), s3 = t.number(row, sr), s2v = s2 ? t.number(row, *s2) : NAN;
       if (!(s3 > 0) || !(s1 > 0)) throw DataError(file, row.first, "effective stresses must be positive (compression positive)");
+      if (!c.eps_a.empty() && e < c.eps_a.back()) {  // below the envelope: unloading, or jitter
+        if (m.rows_left_out++ == 0) m.left_out_file = file, m.left_out_line = row.first;
+        continue;
+      }
       c.eps_a.push_back(e);
-      const double v = t.number(row, ev);
       c.eps_v.push_back(sign == EpsVSign::dilation_positive ? v : -v);
       c.sigma1.push_back(s1);
       c.sigma3.push_back(s3);
-      if (s2) c.sigma2.push_back(t.number(row, *s2));
+      if (s2) c.sigma2.push_back(s2v);
     }
   }
+  for (const auto& [name, m] : tests)
+    if (2 * m.rows_left_out >= static_cast<int>(m.curve.eps_a.size()) + m.rows_left_out)
+      throw DataError(m.left_out_file, m.left_out_line,
+                      "eps_a_pct runs backwards in test " + name + " over half its rows or more (monotonic loading expected; "
+                      "fewer rows below an earlier strain are left out as unloading or jitter)");
   const Table p = read_table(programme_file);
   const Table::Column id = p.required("test_id"), e0 = p.required("e0");
   const Table::Column s0 = *p.stress("sigma_r0", true);
@@ -195,6 +202,16 @@ std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>
     if (!in_programme.count(name))
       throw DataError(programme_file, 0, "test " + name + " (in " + file_of[name] + ") has no programme row");
   return tests;
+}
+
+std::vector<std::string> measured_notes(const std::map<std::string, MeasuredTest>& tests) {
+  std::vector<std::string> notes;
+  for (const auto& [name, t] : tests)
+    if (t.rows_left_out > 0)
+      notes.push_back("test " + name + ": " + std::to_string(t.rows_left_out) + " row(s) with eps_a below an earlier row's left out (the first at " +
+                      t.left_out_file + ":" + std::to_string(t.left_out_line) + "); the loading envelope of its " + std::to_string(t.curve.eps_a.size()) +
+                      " other rows is compared");
+  return notes;
 }
 
 }  // namespace granlab

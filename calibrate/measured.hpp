@@ -45,11 +45,21 @@ struct MeasuredTest {
   double sigma3_0 = 0;        // Pa, cell stress at the start of shearing (programme)
   double e0 = 0;              // void ratio at the start of shearing (programme)
   double relative_density = NAN;  // Dr0 as a fraction, when the programme gives it
+  // Rows whose eps_a is below an earlier row's (an unloading-reloading loop, the unloading
+  // at a test's end, a digitised curve's jitter) are left out: the loading envelope is
+  // compared. How many, and the file and line of the first.
+  int rows_left_out = 0;
+  std::string left_out_file;  // where the first is
+  long left_out_line = 0;
 };
 
+// One line per test with rows left out, for the user to read.
+std::vector<std::string> measured_notes(const std::map<std::string, MeasuredTest>& tests);
+
 // Reads every test of the curve files, joined with its programme row. A test without a
-// programme row, a missing column, an unknown unit, a non-number, a strain that runs
-// backwards or a test id that appears in two files is a DataError.
+// programme row, a missing column, an unknown unit, a non-number, a test whose eps_a runs
+// backwards over half its rows or more (reversed, or not a loading curve) or a test id
+// that appears in two files is a DataError.
 std::map<std::string, MeasuredTest> read_measured(const std::vector<std::string>& curve_files,
                                                   const std::string& programme_file, EpsVSign sign);
 

@@ -134,12 +134,38 @@ TEST_CASE("bad measured files name the file and line", "[calibrate]") {
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,0,0,100,100\nA,x,0,100,120\n") ==
         c + ":3: eps_a_pct: expected a number, found \"x\"");
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,1,0,100,100\nA,0.5,0,100,120\n").find(c + ":3: eps_a_pct runs backwards") == 0);
+  // rows in reverse order: half or more below an earlier strain
+  CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,2,0,100,300\nA,1,0,100,200\nA,0,0,100,100\n").find(c + ":3: eps_a_pct runs backwards in test A over half") == 0);
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nB,0,0,100,100\n") ==
         (d / "p.csv").string() + ": test B (in " + c + ") has no programme row");
   // MPa and a true triaxial sigma_2 are read to Pa
   const auto ok = read_measured({write(d, "c.csv", "test_id,eps_a_pct,eps_v_pct,sigma_r_MPa,sigma_v_MPa,sigma_2_MPa\nA,0,0,0.1,0.1,0.1\n").string()},
                                 prog, EpsVSign::dilation_positive);
   CHECK(ok.at("A").curve.sigma2.front() == 1e5);
+}
+
+TEST_CASE("measured rows below an earlier strain (unloading, a test's end, digitising jitter) are left out and told", "[calibrate]") {
+  const fs::path d = scratch("calibrate", "envelope_files");
+  const std::string prog = write(d, "p.csv", "test_id,sigma_r0_kPa,e0\nA,100,0.7\nB,100,0.7\n").string();
+  // A: loading to 2 %, an unloading-reloading loop back to 1 %, on to 4 %, then the
+  // unloading at the test's end; B: plain
+  const std::string curves = "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\n"
+                             "A,0,0,100,100\nA,1,0.1,100,200\nA,2,0.1,100,280\nA,1.5,0.1,100,150\nA,1,0.1,100,110\n"
+                             "A,1.8,0.1,100,260\nA,2,0.1,100,282\nA,3,0,100,300\nA,4,-0.2,100,305\nA,3.9,-0.2,100,120\n"
+                             "B,0,0,100,100\nB,1,0,100,200\n";
+  const std::string file = write(d, "c.csv", curves).string();
+  const auto t = read_measured({file}, prog, EpsVSign::contraction_positive);
+  const MeasuredTest& a = t.at("A");
+  CHECK(a.curve.eps_a == std::vector<double>{0, 0.01, 0.02, 0.02, 0.03, 0.04});
+  CHECK(a.curve.sigma1 == std::vector<double>{1e5, 2e5, 2.8e5, 2.82e5, 3e5, 3.05e5});
+  CHECK(a.curve.eps_v.size() == 6);
+  CHECK(a.rows_left_out == 4);
+  CHECK(a.left_out_line == 5);
+  CHECK(t.at("B").rows_left_out == 0);
+  const auto notes = measured_notes(t);
+  REQUIRE(notes.size() == 1);
+  CHECK(notes[0] == "test A: 4 row(s) with eps_a below an earlier row's left out (the first at " + file +
+                        ":5); the loading envelope of its 6 other rows is compared");
 }
 
 TEST_CASE("measured files as spreadsheets write them read as the plain format", "[calibrate]") {

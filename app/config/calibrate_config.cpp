@@ -142,6 +142,7 @@ CalibrationDef read_calibration(const std::string& file) {
   }
   if (d.train.empty()) tests.fail("no test is marked \"train\"");
   const auto measured = read_measured(d.curve_files, d.programme_file, d.eps_v_sign);
+  d.data_notes = measured_notes(measured);
   for (auto it = tests.json().begin(); it != tests.json().end(); ++it)
     if (!measured.count(it.key())) throw ConfigError(tests.child_path(it.key()), "no such test in the curve files");
 

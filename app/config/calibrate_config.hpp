@@ -105,6 +105,7 @@ struct CalibrationDef {
   std::string axial_strain_pointer;
   std::string b_pointer;               // empty: the model's own b for every test
   std::map<std::string, double> measured_b;  // each test's b, read from its curve
+  std::vector<std::string> data_notes;       // what the measured files' reading left out (measured_notes)
   double model_b = NAN;                // the model's own b (NaN: its path has none)
   std::string seed_pointer = "/specimen/seed";
   std::vector<long> fit_seeds;  // default: the campaign's seed
