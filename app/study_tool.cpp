@@ -72,6 +72,35 @@ struct StudyRun {
   }
   // phi_mob at the end of shearing, deg
   double phi_end() const { return std::asin(std::clamp(last("sin_phi"), -1.0, 1.0)) * kDeg; }
+  // phi_mob (deg) averaged over a window of `window` axial strain centred on each record
+  // row whose window lies inside the shearing: the largest such mean (a peak read through
+  // the curve's fluctuations), and the RMS of phi_mob about those means (how large the
+  // fluctuations are). NaN without the rows or a window inside them.
+  struct Smoothed {
+    double peak = NAN, fluctuation = NAN;
+  };
+  Smoothed smoothed(double window) const {
+    Smoothed out;
+    const auto e = rows.find("eps1"), sp = rows.find("sin_phi");
+    if (e == rows.end() || sp == rows.end() || e->second.size() != sp->second.size() || e->second.empty()) return out;
+    const std::vector<double>& x = e->second;
+    std::vector<double> phi(x.size());
+    for (size_t i = 0; i < x.size(); ++i) phi[i] = std::asin(std::clamp(sp->second[i], -1.0, 1.0)) * kDeg;
+    double ss = 0;
+    int n = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (x[i] - window / 2 < x.front() || x[i] + window / 2 > x.back()) continue;
+      double sum = 0;
+      int m = 0;
+      for (size_t j = 0; j < x.size(); ++j)
+        if (std::abs(x[j] - x[i]) <= window / 2) sum += phi[j], ++m;
+      const double mean = sum / m;
+      out.peak = std::isfinite(out.peak) ? std::max(out.peak, mean) : mean;
+      ss += (phi[i] - mean) * (phi[i] - mean), ++n;
+    }
+    if (n > 0) out.fluctuation = std::sqrt(ss / n);
+    return out;
+  }
   double ratio(const char* measure) const {
     if (!detected || !band.contains("inside_outside")) return NAN;
     const Json& io = band["inside_outside"];
@@ -121,19 +150,28 @@ constexpr const char* kRecordFormat = "granlab study record 1";
 const char* const kRecordColumns[] = {"eps1", "sin_phi", "eps_v", "b", "Zm"};
 constexpr size_t kRecordRows = 600;
 
-Json record_of(const StudyRun& r) {
-  Json rows = Json::object();
-  const auto e = r.rows.find("eps1");
-  const size_t n = e == r.rows.end() ? 0 : e->second.size();
+// A run's shearing rows as its record keeps them: the columns of kRecordColumns, every
+// k-th row and the last, at most kRecordRows (a record's own rows are kept whole). A run
+// folder's rows are read through it too, so that the study reads the same rows from a
+// run folder as from its record.
+Columns record_rows(const Columns& all) {
+  Columns rows;
+  const auto e = all.find("eps1");
+  const size_t n = e == all.end() ? 0 : e->second.size();
   const size_t every = std::max<size_t>(1, (n + kRecordRows - 1) / kRecordRows);
   for (const char* c : kRecordColumns) {
-    const auto it = r.rows.find(c);
-    if (it == r.rows.end()) continue;
-    Json v = Json::array();
-    for (size_t i = 0; i < n; ++i)
+    const auto it = all.find(c);
+    if (it == all.end()) continue;
+    std::vector<double>& v = rows[c];
+    for (size_t i = 0; i < n && i < it->second.size(); ++i)
       if (i % every == 0 || i + 1 == n) v.push_back(it->second[i]);
-    rows[c] = v;
   }
+  return rows;
+}
+
+Json record_of(const StudyRun& r) {
+  Json rows = Json::object();
+  for (const auto& [c, v] : record_rows(r.rows)) rows[c] = v;
   return {{"format", kRecordFormat}, {"campaign", r.campaign}, {"run", r.name}, {"config", r.config},
           {"summary", r.summary}, {"band", r.band}, {"shear_rows", rows}};
 }
@@ -200,7 +238,7 @@ void read_campaign(const fs::path& dir, const std::string& campaign, const Study
     r.summary = read_json_file((d / "summary.json").string());
     r.band = read_json_file((d / "band" / "band.json").string());
     r.config = read_json_file((d / "config.json").string());
-    r.rows = read_shear_rows(d / "macro.csv");
+    r.rows = record_rows(read_shear_rows(d / "macro.csv"));
     finish(r);
     runs.push_back(std::move(r));
   }
@@ -359,6 +397,7 @@ class Study {
     claims.push_back({t.source, t.claim, granlab, t.paper, v});
   }
   std::string band_split(const std::map<double, Group>& by_b);
+  std::string smoothed_reading(const std::map<double, Group>& by_b);
   Group ctc() const {
     Group g;
     for (const StudyRun& r : runs("b_sweep"))
@@ -396,6 +435,39 @@ std::string Study::band_split(const std::map<double, Group>& by_b) {
   return out;
 }
 
+// A peak read off a curve that fluctuates is raised by the fluctuations: a stick-slip
+// spike sets phi_max. Where the fluctuations grow with b, so does that bias. The phi(b)
+// row therefore also reads each curve averaged over kSmoothWindow of axial strain (the
+// largest such mean, and the RMS of phi_mob about it), and tests the rise and the fall
+// on those peaks as on phi_max. Kept in groups.b_sweep (phi_smoothed_deg,
+// fluctuation_deg) and in phi_b.csv, with windows of half and twice it there.
+constexpr double kSmoothWindow = 0.01;
+
+std::string Study::smoothed_reading(const std::map<double, Group>& by_b) {
+  auto peak_of = [](const StudyRun& r) { return r.smoothed(kSmoothWindow).peak; };
+  auto fluct_of = [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; };
+  std::string peaks, flucts;
+  double best_b = NAN, best = -1e9, mid_b = NAN, mid = -1e9;
+  for (const auto& [b, g] : by_b) {
+    const Spread p = spread_of(values(g, peak_of)), f = spread_of(values(g, fluct_of));
+    if (p.n == 0) continue;
+    peaks += (peaks.empty() ? "" : "; ") + text(p) + " at b " + num(b, "%.2g");
+    flucts += (flucts.empty() ? "" : ", ") + num(f.median, "%.2g");
+    if (p.median > best) best = p.median, best_b = b;
+    if (b >= 0.25 && b <= 0.75 && p.median > mid) mid = p.median, mid_b = b;
+  }
+  if (peaks.empty()) return "";
+  std::string out = "; each curve averaged over " + num(100 * kSmoothWindow, "%.2g") +
+                    " % of axial strain (phi_mob's RMS about that mean, median per b: " + flucts + " deg): peak " + peaks +
+                    ", largest median at b " + num(best_b, "%.2g");
+  if (by_b.count(0) && by_b.count(1) && std::isfinite(mid_b)) {
+    const Verdict v = both(compare(values(by_b.at(mid_b), peak_of), values(by_b.at(0), peak_of), +1, "rise to b " + num(mid_b, "%.2g")),
+                           compare(values(by_b.at(mid_b), peak_of), values(by_b.at(1), peak_of), +1, "excess over b = 1"));
+    out += ": " + v.why + " (" + v.word + ")";
+  }
+  return out;
+}
+
 void Study::b_sweep() {
   if (missing("b_sweep")) return;
   const auto& all = runs("b_sweep");
@@ -411,7 +483,9 @@ void Study::b_sweep() {
     psis += (psis.empty() ? "" : "; ") + text(psi[b]) + at;
     angles += (angles.empty() ? "" : "; ") + text(angle[b]) + at;
     groups["b_sweep"].push_back({{"b", b}, {"phi_max_deg", to_json(phi[b])}, {"psi_max_deg", to_json(psi[b])},
-                                 {"band_deg", to_json(angle[b])}, {"runs", g.size()}});
+                                 {"band_deg", to_json(angle[b])}, {"runs", g.size()},
+                                 {"phi_smoothed_deg", to_json(spread_of(values(g, [](const StudyRun& r) { return r.smoothed(kSmoothWindow).peak; })))},
+                                 {"fluctuation_deg", to_json(spread_of(values(g, [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; })))}});
   }
   // the rise to an interior peak and the fall past it
   double peak_b = NAN, peak = -1e9;
@@ -448,6 +522,7 @@ void Study::b_sweep() {
     groups["b_sweep_peaks"] = peaks_json;
   }
   v1.why += band_split(by_b);
+  v1.why += smoothed_reading(by_b);
   add("phi_b", "phi_max (deg) " + phis, v1);
 
   std::vector<double> bs, ps, as;
@@ -487,14 +562,18 @@ void Study::b_sweep() {
 
   // phi(b) against the criteria, calibrated at granlab's own b = 0
   std::ofstream csv(fig_ / "phi_b.csv");
-  csv << "b,runs,phi_max_median_deg,phi_max_p5_deg,phi_max_p95_deg,lade_duncan_deg,matsuoka_nakai_deg\n";
+  csv << "b,runs,phi_max_median_deg,phi_max_p5_deg,phi_max_p95_deg,lade_duncan_deg,matsuoka_nakai_deg,"
+         "phi_smoothed_half_median_deg,phi_smoothed_median_deg,phi_smoothed_twice_median_deg,fluctuation_median_deg\n";
   double ld2 = 0, mn2 = 0;
   int nb = 0;
   const bool calibrated = phi.count(0) && std::isfinite(phi[0].median);
   for (const auto& [b, s] : phi) {
     const double ld = calibrated ? criterion_phi_deg(FailureCriterion::lade_duncan, phi[0].median, b) : NAN;
     const double mn = calibrated ? criterion_phi_deg(FailureCriterion::matsuoka_nakai, phi[0].median, b) : NAN;
-    csv << b << ',' << s.n << ',' << s.median << ',' << s.lo << ',' << s.hi << ',' << ld << ',' << mn << '\n';
+    csv << b << ',' << s.n << ',' << s.median << ',' << s.lo << ',' << s.hi << ',' << ld << ',' << mn;
+    for (double w : {0.5 * kSmoothWindow, kSmoothWindow, 2 * kSmoothWindow})
+      csv << ',' << spread_of(values(by_b.at(b), [w](const StudyRun& r) { return r.smoothed(w).peak; })).median;
+    csv << ',' << spread_of(values(by_b.at(b), [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; })).median << '\n';
     if (calibrated && b > 0) ld2 += std::pow(s.median - ld, 2), mn2 += std::pow(s.median - mn, 2), ++nb;
   }
   csv.close();

@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -183,4 +184,40 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   CHECK(f.err.find("not written by granlab") != std::string::npos);
   CHECK(fs::exists(foreign / "b_sweep" / "notes.txt"));
   CHECK_FALSE(fs::exists(root / "s3"));
+}
+
+TEST_CASE("the phi(b) row reads each curve through a moving mean: a spike-free peak and the fluctuations' RMS", "[study]") {
+  // two b-sweep records (b = 0 and 1) whose phi_mob alternates 40 +- 2 deg on rows
+  // 0.12 % of strain apart: a 1 % window holds 9 rows (5 of one sign, 4 of the other), so
+  // the moving mean is 40 +- 2/9 deg, its largest 40.222 deg, and phi_mob lies 16/9 deg
+  // from it at every row: an RMS of 1.778 deg. The raw peak is 42.
+  const fs::path root = test::scratch("study", "smoothed");
+  fs::create_directories(root / "records" / "b_sweep");
+  for (const char* name : {"seed=1_b=0.0", "seed=1_b=1.0"}) {
+    Json rec = read_json_file((kSource / "examples" / "seed_study" / "records" / "b_sweep" / (std::string(name) + ".json")).string());
+    Json eps = Json::array(), sin_phi = Json::array(), zero = Json::array();
+    for (int i = 0; i <= 125; ++i) {
+      eps.push_back(0.0012 * i);
+      sin_phi.push_back(std::sin((40.0 + (i % 2 ? -2.0 : 2.0)) * M_PI / 180));
+      zero.push_back(0.0);
+    }
+    rec["shear_rows"] = {{"eps1", eps}, {"sin_phi", sin_phi}, {"eps_v", zero}, {"b", zero}, {"Zm", zero}};
+    std::ofstream(root / "records" / "b_sweep" / (std::string(name) + ".json")) << rec.dump();
+  }
+  const auto r = granlab_cli({"study", (root / "records").string(), "-o", (root / "out").string(), "--no-plots"}, root);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const Json study = read_json_file((root / "out" / "study.json").string());
+  REQUIRE(study["groups"]["b_sweep"].size() == 2);
+  for (const Json& g : study["groups"]["b_sweep"]) {
+    CHECK(g["phi_smoothed_deg"]["median"].get<double>() == Approx(40 + 2.0 / 9).margin(1e-9));
+    CHECK(g["fluctuation_deg"]["median"].get<double>() == Approx(16.0 / 9).margin(1e-9));
+  }
+  const auto t = test::CsvTable::read((root / "out" / "figures" / "phi_b.csv").string());
+  REQUIRE(t.rows.size() == 2);
+  CHECK(t.number(1, "phi_smoothed_median_deg") == Approx(40 + 2.0 / 9).margin(1e-9));
+  // a 0.5 % window holds 5 rows (3 and 2): 40 + 2/5; a 2 % window, 17 rows: 40 + 2/17
+  CHECK(t.number(1, "phi_smoothed_half_median_deg") == Approx(40 + 2.0 / 5).margin(1e-9));
+  CHECK(t.number(1, "phi_smoothed_twice_median_deg") == Approx(40 + 2.0 / 17).margin(1e-9));
+  CHECK(study["claims"][0]["why"].get<std::string>().find("each curve averaged over 1 % of axial strain") != std::string::npos);
 }
