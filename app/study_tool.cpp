@@ -685,8 +685,26 @@ void Study::shapes() {
   };
   auto zm = [](const StudyRun& r) { return r.last("Zm"); };
   add("shape_band", "band (deg) " + per(band_of, "%.1f"), trend(sph, column(band_of), -1, "band angle on sphericity"));
-  add("shape_phi", "phi_max (deg) " + per(phi_of, "%.1f"), trend(sph, column(phi_of), -1, "phi_max on sphericity"));
-  add("shape_psi", "psi_max (deg) " + per(psi_of, "%.1f"), trend(sph, column(psi_of), -1, "psi_max on sphericity"));
+  // the shapes are compared at one e0 (a prepare stage's target): the void ratio they are
+  // sheared at, and whether it differs between shapes by more than the target's tolerance
+  // (a consolidation after the preparation may compact one shape more than another)
+  auto e0_of = [](const StudyRun& r) { return r.get("e0"); };
+  double e_lo = INFINITY, e_hi = -INFINITY, tolerance = NAN;
+  for (const auto& [x, g] : by) {
+    const double m = spread_of(values(g, e0_of)).median;
+    e_lo = std::min(e_lo, m), e_hi = std::max(e_hi, m);
+  }
+  if (!all.empty() && all.front().config.contains("stages"))
+    for (const Json& st : all.front().config["stages"])
+      if (st.value("type", "") == "prepare" && st.contains("tolerance")) tolerance = st["tolerance"].get<double>();
+  std::string density = "; e0 as sheared " + per(e0_of, "%.3f");
+  if (std::isfinite(tolerance) && e_hi - e_lo > tolerance)
+    density += ": the shapes' medians differ by " + num(e_hi - e_lo, "%.3f") + ", more than the preparation's tolerance " +
+               num(tolerance, "%.3g") + " (density and shape are confounded by that much)";
+  Verdict vphi = trend(sph, column(phi_of), -1, "phi_max on sphericity"), vpsi = trend(sph, column(psi_of), -1, "psi_max on sphericity");
+  vphi.why += density, vpsi.why += density;
+  add("shape_phi", "phi_max (deg) " + per(phi_of, "%.1f"), vphi);
+  add("shape_psi", "psi_max (deg) " + per(psi_of, "%.1f"), vpsi);
   add("shape_zm", "Zm at the end " + per(zm, "%.2f"), trend(sph, column(zm), -1, "Zm on sphericity"));
   std::ofstream csv(fig_ / "zm_shape.csv");
   csv << "sphericity,shape,eps_a,runs,zm_median,zm_p5,zm_p95\n";

@@ -128,6 +128,10 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
   size_t seeds_told = 0;
   for (const Json& p : study["groups"]["b_sweep_peaks"]) seeds_told += p["seeds"].size();
   CHECK(seeds_told == 2);
+  // the shapes' rows say at which e0 each shape was sheared
+  CHECK(study["claims"][10]["source"] == "seed 004, fig. 18");
+  CHECK(study["claims"][10]["why"].get<std::string>().find("e0 as sheared ") != std::string::npos);
+  CHECK(study["claims"][10]["why"].get<std::string>().find(" at P3 (SPH ") != std::string::npos);
   // runs with and without a band split at each b, every run on one side
   REQUIRE(study["groups"]["b_sweep_band_split"].size() == 2);
   for (const Json& g : study["groups"]["b_sweep_band_split"])
@@ -220,4 +224,28 @@ TEST_CASE("the phi(b) row reads each curve through a moving mean: a spike-free p
   CHECK(t.number(1, "phi_smoothed_half_median_deg") == Approx(40 + 2.0 / 5).margin(1e-9));
   CHECK(t.number(1, "phi_smoothed_twice_median_deg") == Approx(40 + 2.0 / 17).margin(1e-9));
   CHECK(study["claims"][0]["why"].get<std::string>().find("each curve averaged over 1 % of axial strain") != std::string::npos);
+}
+
+TEST_CASE("the shape rows give each shape's e0 as sheared, and say when the shapes differ by more than the preparation's tolerance", "[study]") {
+  const fs::path root = test::scratch("study", "shape_e0");
+  auto study_with = [&](double e_p1, double e_p2) {
+    fs::remove_all(root);
+    fs::create_directories(root / "records" / "shapes");
+    for (auto [name, e0] : {std::pair{"template=P1_seed=1", e_p1}, std::pair{"template=P2_seed=1", e_p2}}) {
+      Json rec = read_json_file((kSource / "examples" / "seed_study" / "records" / "shapes" / (std::string(name) + ".json")).string());
+      rec["summary"]["e0"] = e0;
+      std::ofstream(root / "records" / "shapes" / (std::string(name) + ".json")) << rec.dump();
+    }
+    const auto r = granlab_cli({"study", (root / "records").string(), "-o", (root / "out").string(), "--no-plots"}, root);
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    return read_json_file((root / "out" / "study.json").string())["claims"][10]["why"].get<std::string>();
+  };
+  // the records' prepare stage: e0 0.78 within 0.01
+  const std::string apart = study_with(0.78, 0.70);
+  CHECK(apart.find("e0 as sheared 0.700 (1) at P2 (SPH 0.93); 0.780 (1) at P1 (SPH 1.00): the shapes' medians differ by 0.080, "
+                   "more than the preparation's tolerance 0.01") != std::string::npos);
+  const std::string close = study_with(0.78, 0.775);
+  CHECK(close.find("e0 as sheared 0.775 (1) at P2") != std::string::npos);
+  CHECK(close.find("differ by") == std::string::npos);
 }
