@@ -57,6 +57,11 @@ struct PrepareDef {
   std::optional<std::pair<double, double>> friction;
   int trials = 8;
   std::optional<double> rolling_friction;  // mu_r meanwhile (the material's)
+  // how still a trial must settle before its e is read: within settle_tolerance of the
+  // stress on every wall, unbalanced force index below settle_unbalanced. A consolidation
+  // stage after the preparation that asks for more compacts the specimen further (creep
+  // of elongated clumps): give it its criteria here so that e0 is read as it is sheared.
+  double settle_tolerance = 0.01, settle_unbalanced = 0.02;
   RateDef rate;
   long max_steps = kStageMaxSteps;
   bool operator==(const PrepareDef&) const = default;

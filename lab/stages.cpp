@@ -157,8 +157,8 @@ void run_stage(Bench& b, const CompactionDef& s) {
 }
 
 // Bisection on the compaction friction: each trial compacts a copy of the loose specimen
-// to the stress and consolidates it there (to 1 % of the stress, unbalanced force index
-// 0.02); the looser the more friction. The specimen itself stays the loose one until the
+// to the stress and consolidates it there (by default to 1 % of the stress, unbalanced
+// force index 0.02: the stage's settle criteria); the looser the more friction. The specimen itself stays the loose one until the
 // end; the bisection and the trial in progress are in b.state (a checkpoint keeps them).
 void run_stage(Bench& b, const PrepareDef& s) {
   StageState& st = b.state;
@@ -172,8 +172,8 @@ void run_stage(Bench& b, const PrepareDef& s) {
   }
   ConsolidationDef settle;
   settle.stress = s.stress;
-  settle.tolerance = 0.01;
-  settle.max_unbalanced = 0.02;
+  settle.tolerance = s.settle_tolerance;
+  settle.max_unbalanced = s.settle_unbalanced;
   settle.max_steps = s.max_steps;
   const StepHook pause_here = [&b, &p](long k) {
     p.k = k + 1;

@@ -68,6 +68,16 @@ TEST_CASE("a run config that leaves keys out reads as the structs' defaults", "[
     CHECK(read.stages[i] == expected.stages[i]);
   }
   CHECK(read == expected);
+  // a prepare stage's settle criteria: given, read; out of range or misspelt, refused by path
+  Json settled = minimal_run();
+  settled["stages"][0]["settle"] = {{"tolerance", 0.005}, {"max_unbalanced", 0.01}};
+  const PrepareDef& ps = std::get<PrepareDef>(read_run(settled).stages[0]);
+  CHECK(ps.settle_tolerance == 0.005);
+  CHECK(ps.settle_unbalanced == 0.01);
+  settled["stages"][0]["settle"] = {{"tolerance", 0}};
+  CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/tolerance:") == 0);
+  settled["stages"][0]["settle"] = {{"max_unbalance", 0.01}};
+  CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/max_unbalance: unknown key") == 0);
   // the walls default to the grains' material
   CHECK(read.walls().friction == read.material.friction);
   CHECK(read.walls().name == "wall");

@@ -1,5 +1,6 @@
 // The laboratory: servo step response, b and sigma3 tracking, campaigns (resume, bad
 // input, failed runs leave completed results alone).
+#include "analysis/micro_measures.hpp"
 #include "app/band_tool.hpp"
 #include "app/campaign.hpp"
 #include "app/config/run_config.hpp"
@@ -277,6 +278,19 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
   CHECK(s.compaction_friction < 0.5);
   const Vec3 sig = wall_stresses(*sp.world, sp.box);
   for (int k = 0; k < 3; ++k) CHECK(std::abs(sig[k] / 1e5 - 1) < 0.01);
+  CHECK(unbalanced_force_index(*sp.world) < 0.02);
+
+  // stricter settle criteria reach the trials: the specimen handed on holds the stress to
+  // 0.2 % with an unbalanced force index under 0.005 (the defaults ask 1 % and 0.02)
+  prepare.settle_tolerance = 0.002;
+  prepare.settle_unbalanced = 0.005;
+  def.stages = {prepare};
+  Specimen strict = build_specimen(def);
+  const RunSummary ss = run_stages(def, strict, {});
+  CHECK(std::abs(ss.prepared_void_ratio - target) <= tolerance);
+  const Vec3 sig2 = wall_stresses(*strict.world, strict.box);
+  for (int k = 0; k < 3; ++k) CHECK(std::abs(sig2[k] / 1e5 - 1) < 0.002);
+  CHECK(unbalanced_force_index(*strict.world) < 0.005);
 }
 
 TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b within 0.01, and its report", "[lab][example]") {

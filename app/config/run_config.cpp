@@ -106,7 +106,7 @@ long max_steps(const JsonNode& n, long fallback) { return n.integer("max_steps",
 
 PrepareDef read_prepare(const JsonNode& n) {
   n.allow_only({"type", "void_ratio", "stress", "tolerance", "friction", "trials", "strain_rate",
-                "inertial_number", "max_steps", "rolling_friction"});
+                "inertial_number", "max_steps", "rolling_friction", "settle"});
   PrepareDef s;
   if (!n.has("void_ratio")) throw ConfigError(n.child_path("void_ratio"), "required key is missing");
   s.void_ratio = n.number_in("void_ratio", s.void_ratio, 0, 100, true);
@@ -120,6 +120,13 @@ PrepareDef read_prepare(const JsonNode& n) {
   }
   s.trials = static_cast<int>(n.integer("trials", s.trials, 2, 100));
   s.rolling_friction = optional_number(n, "rolling_friction", 0, 10);
+  if (n.has("settle")) {
+    const JsonNode t = n.at("settle");
+    t.expect_object();
+    t.allow_only({"tolerance", "max_unbalanced"});
+    s.settle_tolerance = t.number_in("tolerance", s.settle_tolerance, 0, 1, true);
+    s.settle_unbalanced = t.number_in("max_unbalanced", s.settle_unbalanced, 0, 1, true);
+  }
   s.rate = read_rate(n);
   s.max_steps = max_steps(n, s.max_steps);
   return s;

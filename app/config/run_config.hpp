@@ -34,7 +34,9 @@
 //    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection on the compaction
 //    friction, each trial a compaction and consolidation of a copy of the loose specimen;
 //    summary.json reports the e0 reached and the friction used; "rolling_friction" as in
-//    compaction
+//    compaction; "settle": {"tolerance": 0.01, "max_unbalanced": 0.02}, the criteria a
+//    trial's consolidation must meet before its e is read (those of a consolidation stage
+//    that follows, so that e0 is read as it is sheared)
 //   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
 //    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional),
 //    "rolling_friction": mu_r during compaction (the material's; it applies where the
