@@ -232,7 +232,7 @@ TEST_CASE("the shape rows give each shape's e0 as sheared, and say when the shap
     fs::remove_all(root);
     fs::create_directories(root / "records" / "shapes");
     for (auto [name, e0] : {std::pair{"template=P1_seed=1", e_p1}, std::pair{"template=P2_seed=1", e_p2}}) {
-      Json rec = read_json_file((kSource / "examples" / "seed_study" / "records" / "shapes" / (std::string(name) + ".json")).string());
+      Json rec = read_json_file((kSource / "examples" / "seed_study" / "candidates" / "shapes_default_settle" / "shapes" / (std::string(name) + ".json")).string());
       rec["summary"]["e0"] = e0;
       std::ofstream(root / "records" / "shapes" / (std::string(name) + ".json")) << rec.dump();
     }
