@@ -71,7 +71,8 @@ TEST_CASE("a run config that leaves keys out reads as the structs' defaults", "[
   // a prepare stage's settle criteria: given, read; out of range or misspelt, refused by path
   Json settled = minimal_run();
   settled["stages"][0]["settle"] = {{"tolerance", 0.005}, {"max_unbalanced", 0.01}};
-  const PrepareDef& ps = std::get<PrepareDef>(read_run(settled).stages[0]);
+  const RunDef with_settle = read_run(settled);
+  const PrepareDef& ps = std::get<PrepareDef>(with_settle.stages[0]);
   CHECK(ps.settle_tolerance == 0.005);
   CHECK(ps.settle_unbalanced == 0.01);
   settled["stages"][0]["settle"] = {{"tolerance", 0}};
