@@ -157,9 +157,10 @@ void run_stage(Bench& b, const CompactionDef& s) {
 }
 
 // Bisection on the compaction friction: each trial compacts a copy of the loose specimen
-// to the stress and consolidates it there (by default to 1 % of the stress, unbalanced
-// force index 0.02: the stage's settle criteria); the looser the more friction. The specimen itself stays the loose one until the
-// end; the bisection and the trial in progress are in b.state (a checkpoint keeps them).
+// to the stress and consolidates it there to the stage's settle criteria (by default 1 %
+// of the stress, unbalanced force index 0.02); the looser the more friction. The specimen
+// itself stays the loose one until the end; the bisection and the trial in progress are
+// in b.state (a checkpoint keeps them).
 void run_stage(Bench& b, const PrepareDef& s) {
   StageState& st = b.state;
   PrepareState& p = st.prepare;
