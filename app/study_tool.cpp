@@ -265,6 +265,16 @@ double phi_of(const StudyRun& r) { return r.get("phi_max_deg"); }
 double psi_of(const StudyRun& r) { return r.get("psi_max_deg"); }
 double band_of(const StudyRun& r) { return r.band_deg; }
 
+// A peak read off a curve that fluctuates is raised by the fluctuations: a stick-slip
+// spike sets phi_max. Where the fluctuations grow with b, so does that bias. The phi(b)
+// row therefore also reads each curve averaged over kSmoothWindow of axial strain (the
+// largest such mean, and the RMS of phi_mob about it), and tests the rise and the fall
+// on those peaks as on phi_max. Kept in groups.b_sweep (phi_smoothed_deg,
+// fluctuation_deg) and in phi_b.csv, with windows of half and twice it there.
+constexpr double kSmoothWindow = 0.01;
+double smoothed_peak_of(const StudyRun& r) { return r.smoothed(kSmoothWindow).peak; }
+double fluctuation_of(const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; }
+
 // Medians over a group's runs of a column against eps1, on a common grid of eps1.
 struct MedianCurve {
   std::vector<double> eps;
@@ -429,27 +439,19 @@ std::string Study::band_split(const std::map<double, Group>& by_b) {
   groups["b_sweep_band_split"] = split;
   std::string out;
   const Verdict v = stratified_compare(strata, -1, "phi_max difference (deg)");
-  if (v.why.rfind("no stratum", 0) != 0)  // some b has runs with and without a band
+  const bool both_sides = std::any_of(strata.begin(), strata.end(), [](const auto& st) { return !st.first.empty() && !st.second.empty(); });
+  if (both_sides)  // some b has runs with and without a band
     out += "; runs with a detected band against those without at the same b: " + v.why;
   if (!banded.empty()) out += "; phi_max of the runs with a band alone: " + banded;
   return out;
 }
 
-// A peak read off a curve that fluctuates is raised by the fluctuations: a stick-slip
-// spike sets phi_max. Where the fluctuations grow with b, so does that bias. The phi(b)
-// row therefore also reads each curve averaged over kSmoothWindow of axial strain (the
-// largest such mean, and the RMS of phi_mob about it), and tests the rise and the fall
-// on those peaks as on phi_max. Kept in groups.b_sweep (phi_smoothed_deg,
-// fluctuation_deg) and in phi_b.csv, with windows of half and twice it there.
-constexpr double kSmoothWindow = 0.01;
 
 std::string Study::smoothed_reading(const std::map<double, Group>& by_b) {
-  auto peak_of = [](const StudyRun& r) { return r.smoothed(kSmoothWindow).peak; };
-  auto fluct_of = [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; };
   std::string peaks, flucts;
   double best_b = NAN, best = -1e9, mid_b = NAN, mid = -1e9;
   for (const auto& [b, g] : by_b) {
-    const Spread p = spread_of(values(g, peak_of)), f = spread_of(values(g, fluct_of));
+    const Spread p = spread_of(values(g, smoothed_peak_of)), f = spread_of(values(g, fluctuation_of));
     if (p.n == 0) continue;
     peaks += (peaks.empty() ? "" : "; ") + text(p) + " at b " + num(b, "%.2g");
     flucts += (flucts.empty() ? "" : ", ") + num(f.median, "%.2g");
@@ -461,8 +463,8 @@ std::string Study::smoothed_reading(const std::map<double, Group>& by_b) {
                     " % of axial strain (phi_mob's RMS about that mean, median per b: " + flucts + " deg): peak " + peaks +
                     ", largest median at b " + num(best_b, "%.2g");
   if (by_b.count(0) && by_b.count(1) && std::isfinite(mid_b)) {
-    const Verdict v = both(compare(values(by_b.at(mid_b), peak_of), values(by_b.at(0), peak_of), +1, "rise to b " + num(mid_b, "%.2g")),
-                           compare(values(by_b.at(mid_b), peak_of), values(by_b.at(1), peak_of), +1, "excess over b = 1"));
+    const Verdict v = both(compare(values(by_b.at(mid_b), smoothed_peak_of), values(by_b.at(0), smoothed_peak_of), +1, "rise to b " + num(mid_b, "%.2g")),
+                           compare(values(by_b.at(mid_b), smoothed_peak_of), values(by_b.at(1), smoothed_peak_of), +1, "excess over b = 1"));
     out += ": " + v.why + " (" + v.word + ")";
   }
   return out;
@@ -484,8 +486,8 @@ void Study::b_sweep() {
     angles += (angles.empty() ? "" : "; ") + text(angle[b]) + at;
     groups["b_sweep"].push_back({{"b", b}, {"phi_max_deg", to_json(phi[b])}, {"psi_max_deg", to_json(psi[b])},
                                  {"band_deg", to_json(angle[b])}, {"runs", g.size()},
-                                 {"phi_smoothed_deg", to_json(spread_of(values(g, [](const StudyRun& r) { return r.smoothed(kSmoothWindow).peak; })))},
-                                 {"fluctuation_deg", to_json(spread_of(values(g, [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; })))}});
+                                 {"phi_smoothed_deg", to_json(spread_of(values(g, smoothed_peak_of)))},
+                                 {"fluctuation_deg", to_json(spread_of(values(g, fluctuation_of)))}});
   }
   // the rise to an interior peak and the fall past it
   double peak_b = NAN, peak = -1e9;
@@ -573,7 +575,7 @@ void Study::b_sweep() {
     csv << b << ',' << s.n << ',' << s.median << ',' << s.lo << ',' << s.hi << ',' << ld << ',' << mn;
     for (double w : {0.5 * kSmoothWindow, kSmoothWindow, 2 * kSmoothWindow})
       csv << ',' << spread_of(values(by_b.at(b), [w](const StudyRun& r) { return r.smoothed(w).peak; })).median;
-    csv << ',' << spread_of(values(by_b.at(b), [](const StudyRun& r) { return r.smoothed(kSmoothWindow).fluctuation; })).median << '\n';
+    csv << ',' << spread_of(values(by_b.at(b), fluctuation_of)).median << '\n';
     if (calibrated && b > 0) ld2 += std::pow(s.median - ld, 2), mn2 += std::pow(s.median - mn, 2), ++nb;
   }
   csv.close();
