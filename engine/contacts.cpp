@@ -17,18 +17,15 @@ namespace granlab {
 
 namespace {
 
-// A candidate apart: no force, no history (its spring and couple are dropped), its gap
-// kept. One apart already has them zero (a rebuild zeroes every load), so only its gap
-// is written: most candidates are apart, and rewriting their zeros cost a store of two
-// records each per step.
-inline void separate(Contact& c, ContactLoad& load, Vec3* couple, double overlap) {
-  if (!c.touching) {
-    c.overlap = overlap;
-    return;
-  }
+// A candidate apart: no force, no history (its spring and couple are dropped). One apart
+// already has them zero (a rebuild zeroes every load), so nothing of it is written: most
+// candidates are apart, and a store into each of their records (their gap, once kept and
+// never read) made every record's cache line dirty on every step.
+inline void separate(Contact& c, ContactLoad& load, Vec3* couple) {
+  if (!c.touching) return;
   c.touching = 0;
   c.spring = Vec3::Zero();
-  c.overlap = overlap;
+  c.overlap = 0;
   load.force = Vec3::Zero();
   load.friction_work = load.damping_work = 0;
   if (couple) *couple = Vec3::Zero();
@@ -97,8 +94,9 @@ void World::set_balances() {
 void World::compute_contact_forces() {
   const double dt = settings.dt;
   const size_t np = pairs.size();
-  pair_touching_.resize(np);
+  if (pair_subs_.size() != np) index_pairs();
   uint8_t* const touched = pair_touching_.data();
+  const std::array<uint32_t, 2>* const subs = pair_subs_.data();
   const size_t chunks = (np + kPairChunk - 1) / kPairChunk;
   double worst = 0;
 #pragma omp parallel reduction(max : worst)
@@ -166,13 +164,12 @@ void World::compute_contact_forces() {
       int pending = 0;
       const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
       for (size_t k = begin; k < end; ++k) {
-        Contact& c = pairs[k];
-        const Vec3 d = sub_position[c.sub_b] - sub_position[c.sub_a];
-        const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+        const uint32_t a = subs[k][0], b = subs[k][1];
+        const Vec3 d = sub_position[b] - sub_position[a];
+        const double sum = sub_radius[a] + sub_radius[b];
         const double dist2 = d.squaredNorm();
-        const double sum = ra + rb;
         if (dist2 >= sum * sum) {
-          separate(c, pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr, sum - std::sqrt(dist2));
+          if (touched[k]) separate(pairs[k], pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr);
           touched[k] = 0;
           continue;
         }
@@ -225,7 +222,7 @@ double World::wall_contact_forces() {
       const Vec3& p = sub_position[c.sub_a];
       const double dist = (p[w.axis] - w.position) * w.normal_sign();
       if (dist >= r) {
-        separate(c, load, couple, r - dist);
+        separate(c, load, couple);
         continue;
       }
       ContactGeometry g;

@@ -244,10 +244,7 @@ void World::move_bodies() {
   const double alpha = settings.damping_coefficient;
   const bool gravity = !g.isZero(0.0);  // without it the gravity work adds exact zeros
   prepare_motion_constants();
-  if (pair_touching_.size() != pairs.size()) {  // a loaded state, before its first force phase
-    pair_touching_.resize(pairs.size());
-    for (size_t k = 0; k < pairs.size(); ++k) pair_touching_[k] = pairs[k].touching != 0;
-  }
+  if (pair_touching_.size() != pairs.size()) index_pairs();
   // the point loads, summed per body in their order (deterministic)
   const bool external = !point_loads.empty();
   if (external) {

@@ -130,6 +130,7 @@ void World::rebuild_neighbours() {
 
   // 3. new records, with the history of the pairs that were candidates before
   rebuild_list(pairs, pair_keys, false);
+  index_pairs();
   rebuild_list(wall_contacts, wall_keys, true);
 
   // 4. body -> contacts index, in key order for a fixed summation order
@@ -157,6 +158,16 @@ void World::rebuild_neighbours() {
   max_displacement_ = 0;
   wall_ref_.resize(walls.size());
   for (size_t w = 0; w < walls.size(); ++w) wall_ref_[w] = walls[w].position;
+}
+
+void World::index_pairs() {
+  const size_t np = pairs.size();
+  pair_subs_.resize(np);
+  pair_touching_.resize(np);
+  for (size_t k = 0; k < np; ++k) {
+    pair_subs_[k] = {pairs[k].sub_a, pairs[k].sub_b};
+    pair_touching_[k] = pairs[k].touching != 0;
+  }
 }
 
 // New records for the candidate keys (each thread's, in thread order: sorted), with the

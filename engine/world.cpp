@@ -215,6 +215,7 @@ size_t World::memory_bytes() const {
   add(ref_position_), add(turn_since_rebuild_);
   add(body_reach_), add(body_contact_start_), add(body_contact_entry_), add(body_wall_start_);
   add(motion_.dt_over_mass), add(motion_.inv_inertia), add(motion_.isotropic), add(pair_touching_);
+  add(pair_subs_);
   return bytes;
 }
 

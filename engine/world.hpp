@@ -12,6 +12,7 @@
 #include "material.hpp"
 #include "parallel.hpp"
 
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -60,7 +61,7 @@ struct Contact {
   uint32_t params;    // index into World::pair_params
   uint32_t touching;  // 1 when in contact at the last force evaluation
   Vec3 spring;        // N, tangential spring force on B, world frame (history)
-  double overlap;     // m, at the last step (negative: gap)
+  double overlap;     // m, at the last step while touching (0 once apart: a gap is not kept)
 };
 static_assert(sizeof(Contact) == 56, "Contact record layout changed: check cache use");
 
@@ -288,6 +289,11 @@ class World {
   // copy of Contact::touching, so that the gather skips the apart ones, about 70 % of
   // the candidates, without reading their loads)
   std::vector<uint8_t> pair_touching_;
+  // the sub-spheres (a, b) of each pair, a dense copy of Contact::sub_a and sub_b: the
+  // force phase tests every candidate's distance from these 8 bytes and the touching
+  // flag above, and reads the 56-byte record only of the touching ones
+  std::vector<std::array<uint32_t, 2>> pair_subs_;
+  void index_pairs();  // pair_subs_ and pair_touching_ from the records (after a rebuild or a load)
   // The threads' shares of the pair chunks and of the body blocks, by their cost at the
   // last rebuild (engine/parallel.hpp; derived, so not saved: an even split until the
   // next rebuild after a load, with the same results)

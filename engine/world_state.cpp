@@ -68,6 +68,7 @@ void World::load(StateReader& in) {
   for (ClumpTemplate& t : templates) template_fields(in, t);
   state_fields(in, *this);
   motion_ = {};  // derived from the loaded bodies at the next step
+  index_pairs();
 }
 
 }  // namespace granlab
