@@ -49,6 +49,16 @@ struct RateDef {
 
 inline constexpr long kStageMaxSteps = 2000000;
 
+// When a compaction ends (every compaction: the stage's and each trial of a prepare
+// stage). mean_stress: once the mean of the three wall stresses passes the stress, every
+// axis closing at the rate meanwhile. every_axis: each axis closes at the rate while its
+// own wall stress is under the stress and stands while it is over, and the compaction
+// ends once all three are over it. In a slab the thin axis can jam first, as a column a
+// few grains long whose wall stress alone lifts the mean past the stress while the
+// specimen is still loose along the others (a 5.8 d50 slab of spheres stopped at e 1.4
+// that way); every_axis compacts it along all three.
+enum class CompactionEnd { mean_stress, every_axis };
+
 struct PrepareDef {
   double void_ratio = 0;  // target e0 (required)
   double stress = 0;      // Pa (required)
@@ -57,6 +67,7 @@ struct PrepareDef {
   std::optional<std::pair<double, double>> friction;
   int trials = 8;
   std::optional<double> rolling_friction;  // mu_r meanwhile (the material's)
+  CompactionEnd until = CompactionEnd::mean_stress;  // each trial's compaction
   // how still a trial must settle before its e is read: within settle_tolerance of the
   // stress on every wall, unbalanced force index below settle_unbalanced. A consolidation
   // stage after the preparation that asks for more compacts the specimen further (creep
@@ -73,6 +84,7 @@ struct CompactionDef {
   std::optional<double> friction;          // interparticle friction meanwhile (the material's)
   std::optional<double> rolling_friction;  // mu_r meanwhile (the material's, where it has one)
   std::optional<std::pair<double, double>> void_ratio;  // the e reached must lie within
+  CompactionEnd until = CompactionEnd::mean_stress;
   long max_steps = kStageMaxSteps;
   bool operator==(const CompactionDef&) const = default;
 };

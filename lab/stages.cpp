@@ -15,13 +15,13 @@ namespace {
 
 using StepHook = std::function<void(long)>;
 
-// Walls in at `rate` until the mean wall stress passes `stress`, with the interparticle
-// friction set to `friction` and the rolling friction to `rolling` meanwhile (restored
-// after from `saved`, which keeps them; `resumed`: already set). False if the budget ran
-// out.
-bool compact_to(World& w, const WallBox& box, double stress, double rate, std::optional<double> friction,
-                std::optional<double> rolling, long max_steps, long& n, std::vector<ContactParams>& saved,
-                bool resumed, const StepHook& after_step) {
+// Walls in at `rate` until the wall stresses pass `stress` as `until` asks (defs.hpp),
+// with the interparticle friction set to `friction` and the rolling friction to `rolling`
+// meanwhile (restored after from `saved`, which keeps them; `resumed`: already set). False
+// if the budget ran out.
+bool compact_to(World& w, const WallBox& box, double stress, double rate, CompactionEnd until,
+                std::optional<double> friction, std::optional<double> rolling, long max_steps, long& n,
+                std::vector<ContactParams>& saved, bool resumed, const StepHook& after_step) {
   if (!resumed) {
     saved = w.pair_params;
     for (ContactParams& p : w.pair_params) {
@@ -31,13 +31,16 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, std::o
     }
   }
   bool reached = false;
+  const bool every_axis = until == CompactionEnd::every_axis;
   for (;; ++n) {
-    if (wall_stresses(w, box).mean() >= stress) {
+    const Vec3 sig = wall_stresses(w, box);
+    if ((every_axis ? sig.minCoeff() : sig.mean()) >= stress) {
       reached = true;
       break;
     }
     if (n >= max_steps) break;
-    for (int k = 0; k < 3; ++k) set_axis_speed(w, box, k, wall_speed_for_rate(w, box, k, rate));
+    for (int k = 0; k < 3; ++k)
+      set_axis_speed(w, box, k, every_axis && sig[k] >= stress ? 0.0 : wall_speed_for_rate(w, box, k, rate));
     w.step();
     if (after_step) after_step(n);
   }
@@ -141,9 +144,10 @@ void run_stage(Bench& b, const CompactionDef& s) {
   b.rate_now = b.rate_at(s.rate, s.stress);
   const bool resumed = b.state.begun;
   b.state.begun = true;
-  if (!compact_to(b.w, b.box, s.stress, b.rate_now, s.friction, s.rolling_friction, s.max_steps, n,
+  if (!compact_to(b.w, b.box, s.stress, b.rate_now, s.until, s.friction, s.rolling_friction, s.max_steps, n,
                   b.state.saved_params, resumed, recorder(b)))
-    b.fail("the mean stress did not reach the target within max_steps");
+    b.fail(s.until == CompactionEnd::every_axis ? "the wall stresses did not all reach the target within max_steps"
+                                                : "the mean stress did not reach the target within max_steps");
   if (s.void_ratio) {
     const double e = void_ratio(b.w, b.box, b.sp.solid_volume);
     if (e < s.void_ratio->first || e > s.void_ratio->second) {
@@ -187,7 +191,7 @@ void run_stage(Bench& b, const PrepareDef& s) {
       long k = p.k;
       const bool resumed = p.phase_begun;
       p.phase_begun = true;
-      if (!compact_to(trial, b.box, s.stress, b.rate_now, p.mu, s.rolling_friction, s.max_steps, k, p.saved, resumed, pause_here))
+      if (!compact_to(trial, b.box, s.stress, b.rate_now, s.until, p.mu, s.rolling_friction, s.max_steps, k, p.saved, resumed, pause_here))
         b.fail("a trial compaction did not reach the stress within max_steps");
       p.phase = 1, p.k = 0, p.phase_begun = false;
     }

@@ -79,6 +79,17 @@ TEST_CASE("a run config that leaves keys out reads as the structs' defaults", "[
   CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/tolerance:") == 0);
   settled["stages"][0]["settle"] = {{"max_unbalance", 0.01}};
   CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/max_unbalance: unknown key") == 0);
+  // when a compaction ends, in the compaction stage and in the prepare stage's trials:
+  // by the mean wall stress unless told; every_axis read; anything else refused by path
+  Json until = minimal_run();
+  until["stages"][0]["until"] = "every_axis";
+  until["stages"][1]["until"] = "every_axis";
+  const RunDef with_until = read_run(until);
+  CHECK(std::get<PrepareDef>(with_until.stages[0]).until == CompactionEnd::every_axis);
+  CHECK(std::get<CompactionDef>(with_until.stages[1]).until == CompactionEnd::every_axis);
+  CHECK(std::get<CompactionDef>(read.stages[1]).until == CompactionEnd::mean_stress);
+  until["stages"][1]["until"] = "each_axis";
+  CHECK(error_of([&] { read_run(until); }).find("/stages/1/until:") == 0);
   // the walls default to the grains' material
   CHECK(read.walls().friction == read.material.friction);
   CHECK(read.walls().name == "wall");

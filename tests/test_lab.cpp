@@ -293,6 +293,32 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
   CHECK(unbalanced_force_index(*strict.world) < 0.005);
 }
 
+TEST_CASE("a slab compacted until every axis passes the stress is dense along all three; by the mean, its thin axis can end it loose", "[lab]") {
+  // 216 spheres in a slab 3 : 0.4 : 2 (about two grains thick), compacted frictionless at
+  // I = 1e-2: on packing seed 6 the thin axis jams first, and its wall stress alone (211
+  // kPa, the others 88 and 1 kPa when written) lifts the mean past 100 kPa at e 2.0; by
+  // every axis the same specimen goes on to e 0.99. (Seeds 5 and 7 jam less: 90-92 kPa
+  // on the weakest axis, e 1.06 against 1.02.)
+  RunDef def = small_run_def();
+  def.specimen.aspect = {3, 0.4, 2};
+  def.specimen.seed = 6;
+  CompactionDef mean = std::get<CompactionDef>(def.stages[0]), every = mean;
+  every.until = CompactionEnd::every_axis;
+  def.stages = {mean};
+  Specimen sm = build_specimen(def);
+  const RunSummary rm = run_stages(def, sm, {});
+  def.stages = {every};
+  Specimen se = build_specimen(def);
+  const RunSummary re = run_stages(def, se, {});
+  const Vec3 sig_m = wall_stresses(*sm.world, sm.box), sig_e = wall_stresses(*se.world, se.box);
+  INFO("mean_stress: e " << rm.final_void_ratio << ", wall stresses " << sig_m.transpose() << "; every_axis: e "
+                         << re.final_void_ratio << ", wall stresses " << sig_e.transpose());
+  CHECK(sig_m.mean() >= 1e5);
+  CHECK(sig_m.minCoeff() < 0.5e5);  // the jam this option is for
+  CHECK(sig_e.minCoeff() >= 1e5);
+  CHECK(re.final_void_ratio < rm.final_void_ratio - 0.5);
+}
+
 TEST_CASE("the quick example: a stress peak, dilation, sigma3 within 1 % and b within 0.01, and its report", "[lab][example]") {
   const fs::path out = scratch("quick") / "quick";
   REQUIRE(granlab_cli({"run", "-q", std::string(GRANLAB_SOURCE_DIR) + "/examples/quick_true_triaxial.json", "-o", out.string()},

@@ -104,9 +104,14 @@ std::optional<double> optional_number(const JsonNode& n, const char* key, double
 
 long max_steps(const JsonNode& n, long fallback) { return n.integer("max_steps", fallback, 1, 1L << 50); }
 
+CompactionEnd compaction_end(const JsonNode& n) {
+  return n.choice("until", "mean_stress", {"mean_stress", "every_axis"}) == "every_axis" ? CompactionEnd::every_axis
+                                                                                         : CompactionEnd::mean_stress;
+}
+
 PrepareDef read_prepare(const JsonNode& n) {
   n.allow_only({"type", "void_ratio", "stress", "tolerance", "friction", "trials", "strain_rate",
-                "inertial_number", "max_steps", "rolling_friction", "settle"});
+                "inertial_number", "max_steps", "rolling_friction", "settle", "until"});
   PrepareDef s;
   if (!n.has("void_ratio")) throw ConfigError(n.child_path("void_ratio"), "required key is missing");
   s.void_ratio = n.number_in("void_ratio", s.void_ratio, 0, 100, true);
@@ -120,6 +125,7 @@ PrepareDef read_prepare(const JsonNode& n) {
   }
   s.trials = static_cast<int>(n.integer("trials", s.trials, 2, 100));
   s.rolling_friction = optional_number(n, "rolling_friction", 0, 10);
+  s.until = compaction_end(n);
   if (n.has("settle")) {
     const JsonNode t = n.at("settle");
     t.expect_object();
@@ -134,12 +140,13 @@ PrepareDef read_prepare(const JsonNode& n) {
 
 CompactionDef read_compaction(const JsonNode& n) {
   n.allow_only({"type", "stress", "strain_rate", "inertial_number", "friction", "void_ratio", "max_steps",
-                "rolling_friction"});
+                "rolling_friction", "until"});
   CompactionDef s;
   s.stress = required_stress(n);
   s.rate = read_rate(n);
   s.friction = optional_number(n, "friction", 0, 10);
   s.rolling_friction = optional_number(n, "rolling_friction", 0, 10);
+  s.until = compaction_end(n);
   if (n.has("void_ratio")) {
     const JsonNode v = n.at("void_ratio");
     if (v.expect_array() != 2) v.fail("expected [lowest, highest]");

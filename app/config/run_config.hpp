@@ -36,11 +36,15 @@
 //    summary.json reports the e0 reached and the friction used; "rolling_friction" as in
 //    compaction; "settle": {"tolerance": 0.01, "max_unbalanced": 0.02}, the criteria a
 //    trial's consolidation must meet before its e is read (those of a consolidation stage
-//    that follows, so that e0 is read as it is sheared)
+//    that follows, so that e0 is read as it is sheared); "until" as in compaction, for
+//    each trial
 //   {"type": "compaction", "stress": Pa, "strain_rate": 1/s | "inertial_number": I,
 //    "friction": mu during compaction (the material's), "void_ratio": [lo, hi] (optional),
 //    "rolling_friction": mu_r during compaction (the material's; it applies where the
-//    material has rolling resistance, engine/material.hpp)}
+//    material has rolling resistance, engine/material.hpp), "until": "mean_stress" (the
+//    mean wall stress passes the stress) | "every_axis" (each axis closes while its own
+//    wall stress is under it, stands while over; ends when all three are over it: a
+//    slab's thin axis cannot end it alone; lab/defs.hpp)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
 //   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
 //    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
