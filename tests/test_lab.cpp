@@ -293,7 +293,7 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
   CHECK(unbalanced_force_index(*strict.world) < 0.005);
 }
 
-TEST_CASE("a slab compacted until every axis passes the stress is dense along all three; by the mean, its thin axis can end it loose", "[lab]") {
+TEST_CASE("a slab compacted until every axis passes the stress is dense along all three, where by the mean its thin axis can end it loose", "[lab]") {
   // 216 spheres in a slab 3 : 0.4 : 2 (about two grains thick), compacted frictionless at
   // I = 1e-2: on packing seed 6 the thin axis jams first, and its wall stress alone (211
   // kPa, the others 88 and 1 kPa when written) lifts the mean past 100 kPa at e 2.0; by
