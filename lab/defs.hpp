@@ -53,10 +53,13 @@ inline constexpr long kStageMaxSteps = 2000000;
 // stage). mean_stress: once the mean of the three wall stresses passes the stress, every
 // axis closing at the rate meanwhile. every_axis: each axis closes at the rate while its
 // own wall stress is under the stress and stands while it is over, and the compaction
-// ends once all three are over it. In a slab the thin axis can jam first, as a column a
-// few grains long whose wall stress alone lifts the mean past the stress while the
-// specimen is still loose along the others (a 5.8 d50 slab of spheres stopped at e 1.4
-// that way); every_axis compacts it along all three.
+// ends once all three are over it at once. By the mean a compaction can end early in two
+// ways: a slab's thin axis jams first, a column a few grains long whose wall stress alone
+// lifts the mean (the localising slab of spheres stopped at e 1.4 that way), or the mean
+// crosses on the stress of grains still moving, which relaxes when the walls stop (the
+// slab's P2 clumps: e 0.736 at the crossing, 0.695 once consolidated at full friction).
+// By every axis a standing axis whose stress relaxes closes again, so the compaction goes
+// on to a packing that holds the stress on all three (the same P2 slab: e 0.56).
 enum class CompactionEnd { mean_stress, every_axis };
 
 struct PrepareDef {

@@ -43,8 +43,8 @@
 //    "rolling_friction": mu_r during compaction (the material's; it applies where the
 //    material has rolling resistance, engine/material.hpp), "until": "mean_stress" (the
 //    mean wall stress passes the stress) | "every_axis" (each axis closes while its own
-//    wall stress is under it, stands while over; ends when all three are over it: a
-//    slab's thin axis cannot end it alone; lab/defs.hpp)}
+//    wall stress is under it, stands while over; ends when all three are over it at
+//    once: neither a slab's thin axis nor the stress of moving grains ends it; lab/defs.hpp)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
 //   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
 //    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
