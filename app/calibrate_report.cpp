@@ -90,6 +90,12 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     for (const Json& x : t["alike_to_the_top"]) h << html_escaped(x.get<std::string>()) << "; ";
     h << "</p>\n";
   }
+  if (t.value("decided_by", "") == "refit") {
+    h << "<p>Refitted with each of them (train error after the refit): ";
+    for (const Json& x : t["refits"]) h << html_escaped(x.value("effect", "")) << " " << num(x["train_error"], "%.4f") << "; ";
+    h << "the lowest decides: " << html_escaped(t.value("verdict", "?")) << " (the projection's top: "
+      << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
+  }
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
     for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";

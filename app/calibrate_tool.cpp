@@ -237,24 +237,27 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
           {"uncertainty", std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k])}};
   }
 
-  // 4. the traced effect added and the model refitted
-  const EffectDef* chosen = nullptr;
-  for (const EffectDef& e : def.effects)
-    if (e.name == tr.verdict) chosen = &e;
-  Evaluation after = before;
-  Json after_json = nullptr;
-  if (chosen) {
+  // 4. the traced effect added and the model refitted. The projection is linear, from
+  // one probe per parameter: candidates it does not tell from the top one (alike, and
+  // significant themselves) are refitted as well, and the lowest train error of the
+  // refits decides between them (the validate tests never choose).
+  struct Refit {
+    const EffectDef* effect = nullptr;
+    Evaluation after;
+    Json json;
+  };
+  auto refit = [&](const EffectDef& chosen) {
     Settings fixed;
-    for (auto it = chosen->set.begin(); it != chosen->set.end(); ++it) fixed.emplace_back(it.key(), it.value());
+    for (auto it = chosen.set.begin(); it != chosen.set.end(); ++it) fixed.emplace_back(it.key(), it.value());
     // the declared parameters start again from the config's start: their fitted values
     // compensated for the missing effect, and would hold the refit there
     std::vector<FitParameter> params = declared;
     const TraceScore* score = nullptr;
     for (const TraceScore& s : tr.ranking)
-      if (s.name == chosen->name) score = &s;
-    const Eigen::Index offset = chosen->set.empty() ? 0 : 1;
-    for (size_t k = 0; k < chosen->parameters.size(); ++k) {
-      const PointerParameter& p = chosen->parameters[k];
+      if (s.name == chosen.name) score = &s;
+    const Eigen::Index offset = chosen.set.empty() ? 0 : 1;
+    for (size_t k = 0; k < chosen.parameters.size(); ++k) {
+      const PointerParameter& p = chosen.parameters[k];
       // where the projection points: start + weight (probe - start), inside the bounds (on
       // a log scale: start (probe / start)^weight)
       const double w = score->coefficients[offset + static_cast<Eigen::Index>(k)];
@@ -264,12 +267,44 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
     FitOptions o = def.fit;
     o.max_evaluations = def.effect_max_evaluations;
     FitResult fa;
-    after = loop.fit("fit with " + chosen->name, fixed, params, o, &fa);
+    Refit r;
+    r.effect = &chosen;
+    r.after = loop.fit("fit with " + chosen.name, fixed, params, o, &fa);
     Json values = Json::object();
     for (size_t k = 0; k < params.size(); ++k) values[params[k].name] = fa.x[k];
-    after_json = {{"effect", chosen->name}, {"parameters", values}, {"evaluations", fa.evaluations}, {"stop", fa.stop},
-                  {"settings", settings_json(after.settings)}};
+    r.json = {{"effect", chosen.name}, {"parameters", values}, {"evaluations", fa.evaluations}, {"stop", fa.stop},
+              {"settings", settings_json(r.after.settings)}};
+    return r;
+  };
+  auto effect_named = [&](const std::string& name) -> const EffectDef* {
+    for (const EffectDef& e : def.effects)
+      if (e.name == name) return &e;
+    return nullptr;
+  };
+  std::vector<Refit> refits;
+  if (const EffectDef* top = effect_named(tr.verdict)) {
+    refits.push_back(refit(*top));
+    if (def.refit_alike)
+      for (const Json& name : alike)
+        for (const TraceScore& s : tr.ranking)
+          if (s.name == name.get<std::string>() && s.significant) refits.push_back(refit(*effect_named(s.name)));
   }
+  // the lowest train error decides; on a tie, or where every refit failed, the projection's top
+  auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
+  size_t best = 0;
+  for (size_t k = 1; k < refits.size(); ++k)
+    if (train_error(refits[k]) < train_error(refits[best])) best = k;
+  const EffectDef* chosen = refits.empty() ? nullptr : refits[best].effect;
+  const std::string verdict = chosen ? chosen->name : tr.verdict;
+  Evaluation after = chosen ? refits[best].after : before;
+  Json after_json = chosen ? refits[best].json : Json(nullptr);
+  Json refits_json = Json::array();
+  for (const Refit& r : refits)
+    refits_json.push_back({{"effect", r.effect->name}, {"train_error", std::isfinite(r.after.overall) ? Json(r.after.overall) : Json(nullptr)},
+                           {"parameters", r.json["parameters"]}, {"evaluations", r.json["evaluations"]}});
+  if (refits.size() > 1)
+    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s has the lowest train error\n",
+                 refits.size(), verdict.c_str());
 
   // 5. errors before and after, train and validate
   std::fprintf(stderr, "granlab calibrate: the validate tests\n");
@@ -286,8 +321,9 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["features"] = features;
   out["trends"] = trends;
   out["trace"] = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
-                  {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", tr.verdict},
-                  {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
+                  {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", verdict},
+                  {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 ? "refit" : "projection"},
+                  {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   out["after"] = after_json;
 
   // the mapping of every test onto the model, from the runs themselves
@@ -326,7 +362,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   std::ofstream(tmp) << out.dump(2) << '\n';
   fs::rename(tmp, dir / "calibration.json");
   std::fprintf(stderr, "granlab calibrate: verdict %s; stress-ratio RMS train %.4f -> %.4f, validate %.4f -> %.4f -> %s\n",
-               tr.verdict.c_str(), ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va),
+               verdict.c_str(), ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va),
                (dir / "calibration.json").c_str());
   return 0;
 }

@@ -316,6 +316,45 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   refused(bad, "has no programme row");
 }
 
+TEST_CASE("hidden rough walls, which the trace's features tie with rolling resistance, are told apart by refitting both",
+          "[calibrate][hidden]") {
+  // platen.csv: the declared model with wall friction 0.4 (make_data.py). Both candidates
+  // raise the stress ratio and the dilation; the projection ranks them within its
+  // uncertainty (0.916 against 0.915), so both are refitted and the refit's train error
+  // decides (0.150 with rough walls, 0.205 with rolling resistance).
+  const fs::path d = scratch("calibrate", "platen");
+  for (const char* f : {"platen.json", "platen.csv", "platen_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  const CliResult r = granlab_cli({"calibrate", "platen.json", "-o", "cal", "--no-plots"}, d);
+  REQUIRE(r.status == 0);
+  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
+  const Json& t = c["trace"];
+  CHECK(t["decided_by"] == "refit");
+  REQUIRE(t["refits"].size() == 2);
+  CHECK(t["verdict"] == "platen_friction");
+  CHECK(c["after"]["effect"] == "platen_friction");
+  double lowest = INFINITY;
+  for (const Json& f : t["refits"]) lowest = std::min(lowest, f["train_error"].get<double>());
+  CHECK(c["errors"]["after"]["train"]["overall"].get<double>() == lowest);
+  CHECK(c["errors"]["after"]["train"]["overall"].get<double>() < c["errors"]["before"]["train"]["overall"].get<double>() / 2);
+  CHECK(c["stress_ratio_rms"]["validate"]["after"].get<double>() < c["stress_ratio_rms"]["validate"]["before"].get<double>());
+  // with "refit_alike": false the projection's top stands, refitted alone (into the same
+  // folder: its cached runs serve it)
+  Json cfg = read_json_file((d / "platen.json").string());
+  cfg["refit_alike"] = false;
+  std::ofstream(d / "top_only.json") << cfg.dump(1);
+  REQUIRE(granlab_cli({"calibrate", "top_only.json", "-o", "cal", "--no-plots"}, d).status == 0);
+  const Json o = read_json_file((d / "cal" / "calibration.json").string());
+  CHECK(o["trace"]["decided_by"] == "projection");
+  CHECK(o["trace"]["refits"].size() == 1);
+  CHECK(o["trace"]["verdict"] == t["projection_top"]);
+  cfg["refit_alike"] = "yes";
+  std::ofstream(d / "bad.json") << cfg.dump(1);
+  const CliResult b = granlab_cli({"calibrate", "bad.json", "-o", "bad"}, d);
+  CHECK(b.status == 2);
+  CHECK(b.err.find("/refit_alike: expected true or false") != std::string::npos);
+}
+
 TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
   const fs::path d = scratch("calibrate", "control");
   for (const char* f : {"control.json", "control.csv", "control_programme.csv", "model.json"}) fs::copy(kData / f, d / f);

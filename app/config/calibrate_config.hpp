@@ -48,7 +48,10 @@
 //          {"bounds": [0, 0.6], "start": 0, "probe": 0.2}}}, // starts at, the step that probes it
 //     "hertz_mindlin": {"set": {"/material": {...}}, "parameters": {...}}, ...
 //   },
-//   "effect_max_evaluations": 24              // the refit with the traced effect (default 2x fit's)
+//   "effect_max_evaluations": 24,             // the refit with the traced effect (default 2x fit's)
+//   "refit_alike": true                       // candidates the trace does not tell from the top
+//                                             // one are refitted too, and the lowest train error
+//                                             // decides (default true; false: the projection's top)
 // }
 // A declared parameter's pointer must name a number in the model; an effect's pointer
 // must name a member of an object in the model (after its "set"), so that an effect may
@@ -117,6 +120,7 @@ struct CalibrationDef {
   FitOptions fit;
   std::vector<EffectDef> effects;
   int effect_max_evaluations = 0;  // 0: twice fit.max_evaluations
+  bool refit_alike = true;         // refit the significant candidates alike to the top as well
 };
 
 // Reads and validates a calibration file; its measured files are read too (DataError

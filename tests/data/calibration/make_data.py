@@ -15,6 +15,8 @@ axial strain) and its programme (test_id, sigma_r0_kPa, e0).
     hertz     Hertz-Mindlin contacts (young 135 GPa, poisson 0.25; friction 0.5) over
               sigma3 = 50-400 kPa: kappa 1.6e4 to 4e3, falling as p^(-2/3), where the
               declared linear law's falls as 1/p
+    platen    rough walls, friction 0.4 (platens and lateral walls alike; friction 0.5):
+              its features move as rolling resistance's do (platen.json)
 """
 import csv, json, os, subprocess, sys, tempfile
 
@@ -25,9 +27,11 @@ SETS = {
                                            "poisson": 0.25, "friction": 0.5, "restitution": 0.8},
                                  wall_material={"model": "hertz_mindlin", "young": 1.35e11, "poisson": 0.25,
                                                 "friction": 0.0, "restitution": 0.8}), [50, 100, 200, 400]),
+    "platen": (lambda m: m["wall_material"].update(friction=0.4), [100, 200, 300]),
 }
 DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)",
-               "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)"}
+               "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)",
+               "platen": "wall friction 0.4 (friction 0.5)"}
 
 
 def main(granlab, only=None):
