@@ -355,6 +355,23 @@ TEST_CASE("hidden rough walls, which the trace's features tie with rolling resis
   CHECK(b.err.find("/refit_alike: expected true or false") != std::string::npos);
 }
 
+TEST_CASE("hidden clump shape is traced by name among rolling resistance and rough walls, and the error more than halved",
+          "[calibrate][hidden]") {
+  // shape.csv: the declared model with seed 004's P2 clumps for its spheres (make_data.py);
+  // the shape candidate switches the template and has no parameter of its own
+  const fs::path d = scratch("calibrate", "shape");
+  for (const char* f : {"shape.json", "shape.csv", "shape_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  const CliResult r = granlab_cli({"calibrate", "shape.json", "-o", "cal", "--no-plots"}, d);
+  REQUIRE(r.status == 0);
+  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
+  CHECK(c["trace"]["verdict"] == "particle_shape");
+  CHECK(c["trace"]["ranking"][0]["effect"] == "particle_shape");
+  const Json& e = c["errors"];
+  CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 2);
+  CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
+}
+
 TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
   const fs::path d = scratch("calibrate", "control");
   for (const char* f : {"control.json", "control.csv", "control_programme.csv", "model.json"}) fs::copy(kData / f, d / f);

@@ -17,6 +17,7 @@ axial strain) and its programme (test_id, sigma_r0_kPa, e0).
               declared linear law's falls as 1/p
     platen    rough walls, friction 0.4 (platens and lateral walls alike; friction 0.5):
               its features move as rolling resistance's do (platen.json)
+    shape     seed 004's P2 four-sphere clumps instead of spheres (friction 0.5)
 """
 import csv, json, os, subprocess, sys, tempfile
 
@@ -28,10 +29,13 @@ SETS = {
                                  wall_material={"model": "hertz_mindlin", "young": 1.35e11, "poisson": 0.25,
                                                 "friction": 0.0, "restitution": 0.8}), [50, 100, 200, 400]),
     "platen": (lambda m: m["wall_material"].update(friction=0.4), [100, 200, 300]),
+    # the P2 template of examples/calibration/karlsruhe.json (seed 004's four-sphere clump)
+    "shape": (lambda m: m["specimen"].update(templates={"P2": {"spheres": [[0.425742, 0.0, 0.187372, 1.0], [-0.425742, 0.0, 0.187372, 1.0], [0.0, 0.377031, -0.187372, 1.0], [0.0, -0.377031, -0.187372, 1.0]]}}), [100, 200, 300]),
 }
 DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)",
                "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)",
-               "platen": "wall friction 0.4 (friction 0.5)"}
+               "platen": "wall friction 0.4 (friction 0.5)",
+               "shape": "P2 four-sphere clumps instead of spheres (friction 0.5)"}
 
 
 def main(granlab, only=None):
