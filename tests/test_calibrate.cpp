@@ -48,6 +48,21 @@ fs::path write(const fs::path& dir, const std::string& name, const std::string& 
   return dir / name;
 }
 
+// A hidden-effect set of tests/data/calibration (SET.json with SET.csv, SET_programme.csv
+// and model.json) copied into a scratch folder and calibrated into its cal/; its
+// calibration.json. The folder in `dir`.
+Json calibrate_hidden(const std::string& set, fs::path& dir, bool plots = false) {
+  dir = scratch("calibrate", set);
+  for (const std::string& f : {set + ".json", set + ".csv", set + "_programme.csv", std::string("model.json")})
+    fs::copy(kData / f, dir / f);
+  std::vector<std::string> args = {"calibrate", set + ".json", "-o", "cal"};
+  if (!plots) args.push_back("--no-plots");
+  const CliResult r = granlab_cli(args, dir);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  return read_json_file((dir / "cal" / "calibration.json").string());
+}
+
 }  // namespace
 
 TEST_CASE("features of a planted curve equal their closed forms", "[calibrate]") {
@@ -268,11 +283,8 @@ TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibr
 
 TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third, and bad input spares the result",
           "[calibrate][hidden]") {
-  const fs::path d = scratch("calibrate", "rolling");
-  for (const char* f : {"rolling.json", "rolling.csv", "rolling_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
-  const CliResult r = granlab_cli({"calibrate", "rolling.json", "-o", "cal"}, d);
-  REQUIRE(r.status == 0);
-  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  fs::path d;
+  const Json c = calibrate_hidden("rolling", d, true);
   INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
   CHECK(c["trace"]["verdict"] == "rolling_resistance");
   CHECK(c["trace"]["alike_to_the_top"].is_array());
@@ -322,11 +334,8 @@ TEST_CASE("hidden rough walls, which the trace's features tie with rolling resis
   // raise the stress ratio and the dilation; the projection ranks them within its
   // uncertainty (0.916 against 0.915), so both are refitted and the refit's train error
   // decides (0.150 with rough walls, 0.205 with rolling resistance).
-  const fs::path d = scratch("calibrate", "platen");
-  for (const char* f : {"platen.json", "platen.csv", "platen_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
-  const CliResult r = granlab_cli({"calibrate", "platen.json", "-o", "cal", "--no-plots"}, d);
-  REQUIRE(r.status == 0);
-  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  fs::path d;
+  const Json c = calibrate_hidden("platen", d);
   INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
   const Json& t = c["trace"];
   CHECK(t["decided_by"] == "refit");
@@ -359,11 +368,8 @@ TEST_CASE("hidden clump shape is traced by name among rolling resistance and rou
           "[calibrate][hidden]") {
   // shape.csv: the declared model with seed 004's P2 clumps for its spheres (make_data.py);
   // the shape candidate switches the template and has no parameter of its own
-  const fs::path d = scratch("calibrate", "shape");
-  for (const char* f : {"shape.json", "shape.csv", "shape_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
-  const CliResult r = granlab_cli({"calibrate", "shape.json", "-o", "cal", "--no-plots"}, d);
-  REQUIRE(r.status == 0);
-  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  fs::path d;
+  const Json c = calibrate_hidden("shape", d);
   INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
   CHECK(c["trace"]["verdict"] == "particle_shape");
   CHECK(c["trace"]["ranking"][0]["effect"] == "particle_shape");
@@ -373,11 +379,8 @@ TEST_CASE("hidden clump shape is traced by name among rolling resistance and rou
 }
 
 TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
-  const fs::path d = scratch("calibrate", "control");
-  for (const char* f : {"control.json", "control.csv", "control_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
-  const CliResult r = granlab_cli({"calibrate", "control.json", "-o", "cal", "--no-plots"}, d);
-  REQUIRE(r.status == 0);
-  const Json c = read_json_file((d / "cal" / "calibration.json").string());
+  fs::path d;
+  const Json c = calibrate_hidden("control", d);
   INFO(c["trace"].dump(1) << "\n" << c["declared"].dump(1));
   CHECK(c["trace"]["verdict"] == "none");
   CHECK(c["after"].is_null());  // nothing added: the errors after are those before
