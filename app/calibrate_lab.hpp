@@ -240,21 +240,23 @@ class Loop {
   Laboratory& lab_;
 };
 
-inline std::vector<double> features_of(const std::optional<RunOutcome>& r, double max_strain) {
+// The features of a model run, read on the measured curve's strains (sampled_at).
+inline std::vector<double> features_of(const std::optional<RunOutcome>& r, const TriaxialCurve& measured, double max_strain) {
   if (!r) return std::vector<double>(kFeatureCount, NAN);
   try {
-    return feature_vector(curve_features(r->curve, max_strain));
+    return feature_vector(curve_features(sampled_at(r->curve, measured.eps_a), max_strain));
   } catch (const std::invalid_argument&) {
     return std::vector<double>(kFeatureCount, NAN);
   }
 }
 
 // The mean features of the first `n` runs (the fit seeds), over those that completed.
-inline std::vector<double> mean_features(const std::vector<std::optional<RunOutcome>>& runs, size_t n, double max_strain) {
+inline std::vector<double> mean_features(const std::vector<std::optional<RunOutcome>>& runs, size_t n,
+                                         const TriaxialCurve& measured, double max_strain) {
   std::vector<double> m(kFeatureCount, 0.0);
   std::vector<int> count(kFeatureCount, 0);
   for (size_t k = 0; k < std::min(n, runs.size()); ++k) {
-    const std::vector<double> f = features_of(runs[k], max_strain);
+    const std::vector<double> f = features_of(runs[k], measured, max_strain);
     for (int j = 0; j < kFeatureCount; ++j)
       if (std::isfinite(f[j])) m[j] += f[j], ++count[j];
   }

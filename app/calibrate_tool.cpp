@@ -102,7 +102,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
     const std::string& t = def.train[i];
     meas[i] = feature_vector(curve_features(data.at(t).curve, compared_strain(t)));
     std::vector<std::vector<double>> per_seed;
-    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, compared_strain(t)));
+    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, data.at(t).curve, compared_strain(t)));
     model[i].assign(nf, 0.0);
     for (int f = 0; f < nf; ++f) {
       double s = 0, s2 = 0;
@@ -148,7 +148,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   // 3. trace: sensitivities on the fit seeds (their mean features), in the residual's units
   auto features_at = [&](const Evaluation& a) {
     std::vector<std::vector<double>> v;
-    for (const std::string& t : def.train) v.push_back(mean_features(a.runs.at(t), def.fit_seeds.size(), compared_strain(t)));
+    for (const std::string& t : def.train) v.push_back(mean_features(a.runs.at(t), def.fit_seeds.size(), data.at(t).curve, compared_strain(t)));
     return v;
   };
   const std::vector<std::vector<double>> base_f = features_at(noisy);

@@ -67,6 +67,20 @@ double interpolate(const std::vector<double>& x, const std::vector<double>& y, d
   return y[k - 1] + t * (y[k] - y[k - 1]);
 }
 
+TriaxialCurve sampled_at(const TriaxialCurve& c, const std::vector<double>& at) {
+  TriaxialCurve out;
+  if (c.size() == 0) return out;
+  for (double e : at) {
+    if (e > c.eps_a.back()) break;
+    out.eps_a.push_back(e);
+    out.eps_v.push_back(interpolate(c.eps_a, c.eps_v, e));
+    out.sigma1.push_back(interpolate(c.eps_a, c.sigma1, e));
+    out.sigma3.push_back(interpolate(c.eps_a, c.sigma3, e));
+    if (!c.sigma2.empty()) out.sigma2.push_back(interpolate(c.eps_a, c.sigma2, e));
+  }
+  return out;
+}
+
 double measured_b(const TriaxialCurve& c) {
   if (c.sigma2.empty()) return 0;
   double q_max = 0;

@@ -51,6 +51,13 @@ CurveFeatures curve_features(const TriaxialCurve& c, double max_strain);
 // Linear interpolation of column `y` of a curve at axial strain `e` (clamped to its ends).
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double e);
 
+// The curve read at the axial strains `at` (ascending): every column interpolated
+// linearly there, the strains beyond the curve's last left out. A model's features are
+// read on the measured curve's strains, so that both sides have the same first point
+// (a measured curve rarely starts at zero strain, and E50 is read from its first point),
+// the same spacing for the peak and the dilatancy windows, and the same last point.
+TriaxialCurve sampled_at(const TriaxialCurve& c, const std::vector<double>& at);
+
 // The intermediate principal stress ratio b = (s2 - s3) / (s1 - s3) a curve was sheared
 // at: the median over its records whose deviator s1 - s3 is at least a fifth of its
 // largest (below, b is the ratio of two small numbers); 0 for a curve without sigma2

@@ -87,6 +87,36 @@ TEST_CASE("features of a planted curve equal their closed forms", "[calibrate]")
   CHECK(g.phi_peak_deg == Approx(f.phi_peak_deg).margin(1e-3));
 }
 
+TEST_CASE("a model's features are read on the measured curve's strains", "[calibrate]") {
+  // a measured curve read every 0.5 % from 0.5 % (its first point past zero strain, as
+  // digitised curves and sparse records start), and a model's record every 0.01 %
+  const TriaxialCurve model = planted_curve(1e-4), every = planted_curve(5e-3);
+  TriaxialCurve measured;
+  for (size_t i = 1; i < every.size(); ++i) {
+    measured.eps_a.push_back(every.eps_a[i]), measured.eps_v.push_back(every.eps_v[i]);
+    measured.sigma1.push_back(every.sigma1[i]), measured.sigma3.push_back(every.sigma3[i]);
+  }
+  std::vector<double> at = measured.eps_a;
+  at.push_back(0.06);  // beyond the model's last record: left out
+  const TriaxialCurve s = sampled_at(model, at);
+  REQUIRE(s.size() == measured.size());
+  CHECK(s.sigma2.empty());
+  for (size_t i = 0; i < s.size(); ++i) {
+    CHECK(s.eps_a[i] == measured.eps_a[i]);
+    CHECK(s.sigma1[i] == Approx(measured.sigma1[i]).epsilon(1e-6));  // linear between records 1e-4 apart
+    CHECK(s.eps_v[i] == Approx(measured.eps_v[i]).margin(1e-9));
+  }
+  // the same curve gives the same features on both sides once read on the same strains;
+  // read on its own records, the model's E50 starts from zero strain and differs
+  const CurveFeatures fm = curve_features(measured, 0.05), fs = curve_features(s, 0.05), ff = curve_features(model, 0.05);
+  CHECK(fs.e50 == Approx(fm.e50).epsilon(1e-5));
+  CHECK(fs.phi_peak_deg == Approx(fm.phi_peak_deg).margin(1e-6));
+  CHECK(fs.psi_max_deg == Approx(fm.psi_max_deg).margin(1e-6));
+  CHECK(fs.phi_end_deg == Approx(fm.phi_end_deg).margin(1e-6));
+  CHECK(ff.e50 > 1.5 * fm.e50);  // 1.8x: half the peak deviator from zero against from the first point
+  CHECK(sampled_at(TriaxialCurve{}, at).size() == 0);
+}
+
 TEST_CASE("the curve error is zero on the curve itself and the normalised offset on a shifted one", "[calibrate]") {
   const TriaxialCurve m = planted_curve(1e-3);
   CHECK(curve_error(m, m, 0.05, StressRatio::sigma1_over_sigma3).stress_ratio == Approx(0).margin(1e-12));
