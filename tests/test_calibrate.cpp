@@ -522,3 +522,23 @@ TEST_CASE("a data set converted by a user, Toyoura sand, reads unchanged: stress
   CHECK(u.curve.eps_v.back() == Approx(0.0376));
   CHECK(u.curve.sigma1.back() / u.curve.sigma3.back() == Approx(4.32));
 }
+
+TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibrate][example]") {
+  // examples/calibration/large/ (CALIBRATION.md, session 25): each test the mean curve of
+  // eight 4,000-sphere packings, run by hand (minutes); here only that they read
+  const fs::path dir = fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration" / "large";
+  const CalibrationDef control = read_calibration((dir / "control.json").string());
+  CHECK(control.train == std::vector<std::string>{"control_100kPa", "control_300kPa"});
+  CHECK(control.validate == std::vector<std::string>{"control_200kPa"});
+  CHECK(control.fit_seeds.size() == 6);
+  const auto c = read_measured(control.curve_files, control.programme_file, control.eps_v_sign);
+  REQUIRE(c.size() == 3);
+  CHECK(c.at("control_200kPa").curve.eps_a.front() == Approx(0.001));  // the file's first point past zero strain
+  CHECK(c.at("control_200kPa").curve.size() == 50);
+  const CalibrationDef hertz = read_calibration((dir / "hertz.json").string());
+  CHECK(hertz.effects.size() == 3);
+  const auto h = read_measured(hertz.curve_files, hertz.programme_file, hertz.eps_v_sign);
+  REQUIRE(h.size() == 4);
+  CHECK(h.at("hertz_50kPa").curve.eps_a[1] == Approx(0.0002));  // every 0.02 % up to 0.4 %
+  CHECK(h.at("hertz_50kPa").curve.size() == 67);
+}
