@@ -93,8 +93,12 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   if (t.value("decided_by", "") == "refit") {
     h << "<p>Refitted with each of them (train error after the refit): ";
     for (const Json& x : t["refits"]) h << html_escaped(x.value("effect", "")) << " " << num(x["train_error"], "%.4f") << "; ";
-    h << "the lowest decides: " << html_escaped(t.value("verdict", "?")) << " (the projection's top: "
-      << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
+    if (t.value("refit_lowered_error", true))
+      h << "the lowest decides: " << html_escaped(t.value("verdict", "?")) << " (the projection's top: "
+        << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
+    else
+      h << "none lowered the declared fit's train error, so no effect is named (the projection's top: "
+        << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
   }
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";

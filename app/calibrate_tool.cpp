@@ -289,22 +289,28 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
         for (const TraceScore& s : tr.ranking)
           if (s.name == name.get<std::string>() && s.significant) refits.push_back(refit(*effect_named(s.name)));
   }
-  // the lowest train error decides; on a tie, or where every refit failed, the projection's top
+  // the lowest train error decides; on a tie the projection's top. An effect is named only if its refit lowers the declared fit's train error: a refit
+  // that ends where the declared model is (its parameters back at their off values, the
+  // same error) says the effect is not needed, and the residual stays unexplained
   auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
   size_t best = 0;
   for (size_t k = 1; k < refits.size(); ++k)
     if (train_error(refits[k]) < train_error(refits[best])) best = k;
-  const EffectDef* chosen = refits.empty() ? nullptr : refits[best].effect;
-  const std::string verdict = chosen ? chosen->name : tr.verdict;
+  const bool lowered = !refits.empty() && train_error(refits[best]) < before.overall;
+  const EffectDef* chosen = lowered ? refits[best].effect : nullptr;
+  const std::string verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : "unexplained";
   Evaluation after = chosen ? refits[best].after : before;
   Json after_json = chosen ? refits[best].json : Json(nullptr);
   Json refits_json = Json::array();
   for (const Refit& r : refits)
     refits_json.push_back({{"effect", r.effect->name}, {"train_error", std::isfinite(r.after.overall) ? Json(r.after.overall) : Json(nullptr)},
                            {"parameters", r.json["parameters"]}, {"evaluations", r.json["evaluations"]}});
-  if (refits.size() > 1)
+  if (refits.size() > 1 && lowered)
     std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s has the lowest train error\n",
                  refits.size(), verdict.c_str());
+  if (!refits.empty() && !lowered)
+    std::fprintf(stderr, "granlab calibrate: no refit lowered the declared fit's train error (%.4f; the best refit, %s, %.4f): unexplained\n",
+                 before.overall, refits[best].effect->name.c_str(), train_error(refits[best]));
 
   // 5. errors before and after, train and validate
   std::fprintf(stderr, "granlab calibrate: the validate tests\n");
@@ -322,7 +328,8 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["trends"] = trends;
   out["trace"] = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
                   {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", verdict},
-                  {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 ? "refit" : "projection"},
+                  {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
+                  {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)},
                   {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   out["after"] = after_json;
 

@@ -408,6 +408,31 @@ TEST_CASE("hidden clump shape is traced by name among rolling resistance and rou
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
 }
 
+TEST_CASE("an effect whose refit ends back at the declared model is not named: the residual stays unexplained",
+          "[calibrate][hidden]") {
+  // hertz_seed12.csv: Hertz-Mindlin data on packing seed 12 (make_data.py), calibrated with
+  // rolling resistance and rough walls only. The projection names rolling resistance (and
+  // rough walls alike), beyond the noise; both refits end at their off values, mu_r = 0
+  // and wall friction 0, with the declared fit's train error, so neither is named
+  fs::path d;
+  const Json c = calibrate_hidden("hertz_seed12", d);
+  const Json& t = c["trace"];
+  INFO(t.dump(1) << "\n" << c["errors"].dump(1));
+  CHECK(t["beyond_noise"] == true);
+  CHECK(t["projection_top"] == "rolling_resistance");
+  CHECK(t["verdict"] == "unexplained");
+  CHECK(t["decided_by"] == "refit");
+  CHECK(t["refit_lowered_error"] == false);
+  REQUIRE(t["refits"].size() == 2);
+  const double before = c["errors"]["before"]["train"]["overall"].get<double>();
+  for (const Json& r : t["refits"]) CHECK(r["train_error"].get<double>() >= before);
+  CHECK(c["after"].is_null());
+  CHECK(c["errors"]["after"]["train"]["overall"].get<double>() == before);
+  std::ifstream in(d / "cal" / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(html.find("none lowered the declared fit's train error") != std::string::npos);
+}
+
 TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
   fs::path d;
   const Json c = calibrate_hidden("control", d);

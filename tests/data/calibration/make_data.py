@@ -18,6 +18,9 @@ axial strain) and its programme (test_id, sigma_r0_kPa, e0).
     platen    rough walls, friction 0.4 (platens and lateral walls alike; friction 0.5):
               its features move as rolling resistance's do (platen.json)
     shape     seed 004's P2 four-sphere clumps instead of spheres (friction 0.5)
+    hertz_seed12  the hertz set on packing seed 12: calibrated with rolling resistance and
+              rough walls as the only candidates (hertz_seed12.json), the projection names
+              rolling resistance, and both refits end back at the declared model
 """
 import csv, json, os, subprocess, sys, tempfile
 
@@ -32,10 +35,13 @@ SETS = {
     # the P2 template of examples/calibration/karlsruhe.json (seed 004's four-sphere clump)
     "shape": (lambda m: m["specimen"].update(templates={"P2": {"spheres": [[0.425742, 0.0, 0.187372, 1.0], [-0.425742, 0.0, 0.187372, 1.0], [0.0, 0.377031, -0.187372, 1.0], [0.0, -0.377031, -0.187372, 1.0]]}}), [100, 200, 300]),
 }
+SETS["hertz_seed12"] = SETS["hertz"]
+SEED = {"hertz_seed12": 12}  # every other set on packing seed 11
 DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)",
                "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)",
                "platen": "wall friction 0.4 (friction 0.5)",
                "shape": "P2 four-sphere clumps instead of spheres (friction 0.5)"}
+DESCRIPTION["hertz_seed12"] = DESCRIPTION["hertz"]
 
 
 def main(granlab, only=None):
@@ -51,7 +57,7 @@ def main(granlab, only=None):
             for kpa in stresses:
                 run = json.loads(json.dumps(model))
                 edit(run)
-                run["specimen"]["seed"] = 11
+                run["specimen"]["seed"] = SEED.get(name, 11)
                 run["stages"][0]["stress"] = run["stages"][2]["stress"] = kpa * 1e3
                 cfg = os.path.join(work, "%s_%d.json" % (name, kpa))
                 with open(cfg, "w") as f:
@@ -72,7 +78,7 @@ def main(granlab, only=None):
                 with open(os.path.join(out, "run", "summary.json")) as f:
                     programme.append([test, str(kpa), "%.4f" % json.load(f)["e0"]])
         with open(os.path.join(here, name + ".csv"), "w") as f:
-            f.write("# source: granlab, tests/data/calibration/make_data.py: model.json with %s; packing seed 11\n" % DESCRIPTION[name])
+            f.write("# source: granlab, tests/data/calibration/make_data.py: model.json with %s; packing seed %d\n" % (DESCRIPTION[name], SEED.get(name, 11)))
             f.write("# conventions: as the Karlsruhe file: compression positive; eps_v > 0 = contraction; "
                     "sigma_r radial (sigma3), sigma_v axial (sigma1)\n")
             csv.writer(f, lineterminator="\n").writerows(curves)
