@@ -289,9 +289,10 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
         for (const TraceScore& s : tr.ranking)
           if (s.name == name.get<std::string>() && s.significant) refits.push_back(refit(*effect_named(s.name)));
   }
-  // the lowest train error decides; on a tie the projection's top. An effect is named only if its refit lowers the declared fit's train error: a refit
-  // that ends where the declared model is (its parameters back at their off values, the
-  // same error) says the effect is not needed, and the residual stays unexplained
+  // the lowest train error decides; on a tie the projection's top. An effect is named
+  // only if its refit lowers the declared fit's train error: a refit that ends where the
+  // declared model is (its parameters back at their off values, the same error) says the
+  // effect is not needed, and the residual stays unexplained
   auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
   size_t best = 0;
   for (size_t k = 1; k < refits.size(); ++k)
