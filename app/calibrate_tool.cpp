@@ -356,14 +356,20 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["data_notes"] = def.data_notes;
   out["runs"] = lab.used();
 
+  // the report draws what the error compares: the mean curve over the fit seeds
+  auto drawn = [](const Evaluation& e, const std::string& t) {
+    std::vector<const TriaxialCurve*> runs;
+    for (const auto& r : e.runs.at(t))
+      if (r) runs.push_back(&r->curve);
+    return mean_curve(runs);
+  };
   CalibrationCurves curves;
   for (const auto& [t, m] : data) {
     const bool train = std::find(def.train.begin(), def.train.end(), t) != def.train.end();
     const Evaluation& b = train ? before : vb;
     const Evaluation& a = train ? after : va;
     if (!b.runs.count(t)) continue;
-    curves[t] = {m.curve, b.runs.at(t).front() ? b.runs.at(t).front()->curve : TriaxialCurve{},
-                 a.runs.at(t).front() ? a.runs.at(t).front()->curve : TriaxialCurve{}, train};
+    curves[t] = {m.curve, drawn(b, t), drawn(a, t), train};
   }
   write_calibration_report(dir, out, curves, def.ratio, def.max_axial_strain, opt.plots);
   const fs::path tmp = dir / "calibration.json.tmp";

@@ -81,6 +81,31 @@ TriaxialCurve sampled_at(const TriaxialCurve& c, const std::vector<double>& at) 
   return out;
 }
 
+TriaxialCurve mean_curve(const std::vector<const TriaxialCurve*>& curves) {
+  TriaxialCurve out;
+  if (curves.empty()) return out;
+  double last = INFINITY;
+  bool has2 = true;
+  for (const TriaxialCurve* c : curves) {
+    if (c->size() == 0) return out;
+    last = std::min(last, c->eps_a.back());
+    has2 = has2 && !c->sigma2.empty();
+  }
+  const double n = static_cast<double>(curves.size());
+  for (double e : curves.front()->eps_a) {
+    if (e > last) break;
+    double v = 0, s1 = 0, s3 = 0, s2 = 0;
+    for (const TriaxialCurve* c : curves) {
+      v += interpolate(c->eps_a, c->eps_v, e), s1 += interpolate(c->eps_a, c->sigma1, e);
+      s3 += interpolate(c->eps_a, c->sigma3, e);
+      if (has2) s2 += interpolate(c->eps_a, c->sigma2, e);
+    }
+    out.eps_a.push_back(e), out.eps_v.push_back(v / n), out.sigma1.push_back(s1 / n), out.sigma3.push_back(s3 / n);
+    if (has2) out.sigma2.push_back(s2 / n);
+  }
+  return out;
+}
+
 double measured_b(const TriaxialCurve& c) {
   if (c.sigma2.empty()) return 0;
   double q_max = 0;

@@ -58,6 +58,12 @@ double interpolate(const std::vector<double>& x, const std::vector<double>& y, d
 // the same spacing for the peak and the dilatancy windows, and the same last point.
 TriaxialCurve sampled_at(const TriaxialCurve& c, const std::vector<double>& at);
 
+// The mean of several runs' curves (the packings a measured specimen stands for), on the
+// first curve's strains up to the shortest curve's end: every column the mean of the
+// curves interpolated there (sigma2 when every curve has it). One curve gives itself; none
+// an empty curve.
+TriaxialCurve mean_curve(const std::vector<const TriaxialCurve*>& curves);
+
 // The intermediate principal stress ratio b = (s2 - s3) / (s1 - s3) a curve was sheared
 // at: the median over its records whose deviator s1 - s3 is at least a fifth of its
 // largest (below, b is the ratio of two small numbers); 0 for a curve without sigma2

@@ -117,6 +117,34 @@ TEST_CASE("a model's features are read on the measured curve's strains", "[calib
   CHECK(sampled_at(TriaxialCurve{}, at).size() == 0);
 }
 
+TEST_CASE("the mean of several runs' curves is drawn where the error compares it", "[calibrate]") {
+  // two runs offset by +-0.1 sigma3 in sigma1 and +-0.001 in eps_v, the second recorded
+  // every 0.03 % and ending by 4 % (its last record at 3.98 %): their mean is the planted
+  // curve on the first run's strains up to the second's end
+  const TriaxialCurve base = planted_curve(1e-3);
+  TriaxialCurve high = base, low = planted_curve(3e-4);
+  for (size_t i = 0; i < high.size(); ++i) high.sigma1[i] += 0.1 * high.sigma3[i], high.eps_v[i] += 0.001;
+  TriaxialCurve low_short;
+  for (size_t i = 0; i < low.size() && low.eps_a[i] <= 0.04 + 1e-12; ++i) {
+    low_short.eps_a.push_back(low.eps_a[i]), low_short.sigma3.push_back(low.sigma3[i]);
+    low_short.sigma1.push_back(low.sigma1[i] - 0.1 * low.sigma3[i]), low_short.eps_v.push_back(low.eps_v[i] - 0.001);
+  }
+  const TriaxialCurve m = mean_curve({&high, &low_short});
+  REQUIRE(m.size() == 40);  // 0, 0.1, ..., 3.9 %
+  for (size_t i = 0; i < m.size(); ++i) {
+    CHECK(m.eps_a[i] == base.eps_a[i]);
+    // the second run read linearly between its records 0.03 % apart (the curve bends, and
+    // eps_v has a kink at 1 %)
+    CHECK(m.sigma1[i] == Approx(base.sigma1[i]).epsilon(2e-3));
+    CHECK(m.eps_v[i] == Approx(base.eps_v[i]).margin(5e-5));
+  }
+  // one run is itself, to the bit; none is an empty curve
+  const TriaxialCurve one = mean_curve({&base});
+  CHECK(one.sigma1 == base.sigma1);
+  CHECK(one.eps_v == base.eps_v);
+  CHECK(mean_curve({}).size() == 0);
+}
+
 TEST_CASE("the curve error is zero on the curve itself and the normalised offset on a shifted one", "[calibrate]") {
   const TriaxialCurve m = planted_curve(1e-3);
   CHECK(curve_error(m, m, 0.05, StressRatio::sigma1_over_sigma3).stress_ratio == Approx(0).margin(1e-12));
