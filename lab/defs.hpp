@@ -127,6 +127,10 @@ struct ShearDef {
   std::optional<double> sigma3;  // Pa; empty: the last consolidation's stress
   RateDef rate;
   double axial_strain = 0.2;
+  // the loading platens start from rest: their speed rises linearly in time to the rate's
+  // over this much axial strain (0: at full speed from the first step, a velocity step
+  // whose inertial transient overshoots the stress for the first tenths of a percent)
+  double ramp_strain = 0;
   long max_steps = kStageMaxSteps;  // reaching it ends the shearing normally
   Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
   double membrane_cell = 0.5;  // d50, the membrane's cell size

@@ -101,10 +101,13 @@ void run_stage(Bench& bench, const ShearDef& s) {
     }
   }
   const double sigma3 = st.sigma3;
-  const double rate = bench.rate_now;
+  const double full_rate = bench.rate_now;
   const ReferenceBox& ref = bench.ref;
-  const double v_axial = 0.5 * rate * ref.lengths[0];
-  const double v_cap = servo.speed_factor * v_axial;
+  // the servos' speed cap is the full speed's from the start: they answer the ramp, not
+  // follow it
+  const double v_cap = servo.speed_factor * 0.5 * full_rate * ref.lengths[0];
+  // a linear ramp in time over t_ramp = 2 ramp_strain / rate covers ramp_strain
+  const double ramp_steps = s.ramp_strain > 0 ? 2 * s.ramp_strain / (full_rate * w.settings.dt) : 0;
   ServoAxis &servo2 = st.servo[1], &servo3 = st.servo[2];
   const int frames = bench.def.output.frames;
   const long every = bench.def.output.record_every;
@@ -119,6 +122,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
     const double eps1 = (ref.lengths[0] - l[0]) / ref.lengths[0];
     if (eps1 >= s.axial_strain) break;
     if (n >= s.max_steps) break;  // a step budget is a normal end of shearing
+    const double rate = static_cast<double>(n + 1) < ramp_steps ? full_rate * static_cast<double>(n + 1) / ramp_steps : full_rate;
+    const double v_axial = 0.5 * rate * ref.lengths[0];
     set_axis_speed(w, box, 0, v_axial);
     const Vec3 sig = wall_stresses(w, box);
     switch (s.path) {
@@ -201,8 +206,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
   }
   for (Wall& x : w.walls) x.velocity = 0;
   if (s.friction) w.pair_params = st.saved_params;
-  MacroState last = measure_macro(w, box, ref, sp.solid_volume, rate, sp.d50, rho);
-  if (st.sig_count > 0) set_wall_stresses(last, st.sig_sum / st.sig_count, rate, sp.d50, rho);
+  MacroState last = measure_macro(w, box, ref, sp.solid_volume, full_rate, sp.d50, rho);
+  if (st.sig_count > 0) set_wall_stresses(last, st.sig_sum / st.sig_count, full_rate, sp.d50, rho);
   st.rows.push_back(last);
   if (bench.cb.frame && st.next_frame <= frames) bench.cb.frame(w);
   const ShearStatistics stats = shear_statistics(st.rows, kDilatancyBase, kSettledStrain);

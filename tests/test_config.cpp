@@ -108,6 +108,12 @@ TEST_CASE("the lab tests' run reads from its config as the defs the tests build"
   CHECK(std::get<ShearDef>(f.stages.back()).friction == std::optional<double>(0.3));
   CHECK_FALSE(std::get<ShearDef>(b.stages.back()).friction);
   CHECK(error_of([] { read_run(test::small_run(R"({"type": "shear", "friction": -0.1})")); }).find("/stages/3/friction") == 0);
+  // the platens' start ramp: read, and refused longer than the shearing
+  const RunDef r = read_run(test::small_run(R"({"type": "shear", "ramp_strain": 0.002, "axial_strain": 0.02})"));
+  CHECK(std::get<ShearDef>(r.stages.back()).ramp_strain == 0.002);
+  CHECK(std::get<ShearDef>(b.stages.back()).ramp_strain == 0);
+  CHECK(error_of([] { read_run(test::small_run(R"({"type": "shear", "ramp_strain": 0.03, "axial_strain": 0.02})")); })
+            .find("/stages/3/ramp_strain") == 0);
 }
 
 TEST_CASE("global damping and the time step: one reader each, one default each", "[config]") {

@@ -408,3 +408,59 @@ TEST_CASE("rolling friction set to 0 for the compaction packs the same specimen,
   CHECK(packed[1].sigma == packed[0].sigma);
   CHECK(rb.phi_max_deg > ra.phi_max_deg + 5);
 }
+
+TEST_CASE("a shear stage's ramp starts the platens from rest: the strain is quadratic in time over the ramp, linear after", "[lab]") {
+  // The platens' speed rises linearly over R = 2 ramp_strain / (rate dt) steps: after m
+  // steps eps1 = rate dt m (m + 1) / (2 R) while m <= R, and ramp_strain (R + 1) / R plus
+  // rate dt per step after. Without the ramp the platens start at full speed, and the
+  // first tenth of a percent is the inertial transient of grains set moving at once.
+  ShearDef shear = test::shear_def(ShearPath::triaxial_compression, 0.004);
+  shear.rate.inertial_number = 5e-3;
+  struct Row { long m; double eps1, ratio; };
+  auto rows_of = [&](double ramp) {
+    shear.ramp_strain = ramp;
+    const RunDef def = small_run_def(shear);
+    Specimen sp = build_specimen(def);
+    std::vector<Row> rows;
+    long first = -1;
+    RunCallbacks cb;
+    cb.record = [&](const MacroRow& r) {
+      if (r.stage != 3) return;
+      if (first < 0) first = static_cast<long>(r.state.step);  // the first record is the shear's start, eps1 0
+      rows.push_back({static_cast<long>(r.state.step) - first, r.state.eps[0], r.state.sigma[0] / r.state.sigma[2]});
+    };
+    run_stages(def, sp, cb);
+    return rows;
+  };
+  const std::vector<Row> full = rows_of(0), ramped = rows_of(0.001);
+  REQUIRE(full.size() > 10);
+  const Row& f = full[full.size() - 2];  // the last is measured once the platens stop
+  const double per_step = f.eps1 / static_cast<double>(f.m);  // rate dt
+  for (const Row& r : full) CHECK(r.eps1 == Approx(per_step * static_cast<double>(r.m)).epsilon(1e-9));
+  const double R = 2 * 0.001 / per_step;
+  INFO("ramp steps " << R);
+  REQUIRE(R > 200);
+  int in_ramp = 0, after = 0;
+  for (size_t k = 0; k + 1 < ramped.size(); ++k) {
+    const Row& r = ramped[k];
+    const double m = static_cast<double>(r.m);
+    // the step at which the ramp ends has the full rate: the ramp's sum runs to m < R
+    const long last_ramp = static_cast<long>(std::ceil(R)) - 1;
+    const double want = r.m <= last_ramp ? per_step * m * (m + 1) / (2 * R)
+                                         : per_step * (static_cast<double>(last_ramp) * (last_ramp + 1) / (2 * R) + (m - last_ramp));
+    CHECK(r.eps1 == Approx(want).epsilon(1e-9));
+    (r.m <= last_ramp ? in_ramp : after) += 1;
+  }
+  CHECK(in_ramp > 5);
+  CHECK(after > 5);
+  // the start's overshoot of the stress ratio, read at the same strains (to 0.05 %)
+  auto peak_early = [](const std::vector<Row>& rows) {
+    double p = 0;
+    for (const Row& r : rows)
+      if (r.eps1 <= 5e-4) p = std::max(p, r.ratio);
+    return p;
+  };
+  INFO("sigma1 / sigma3 to 0.05 %: full speed " << peak_early(full) << ", ramped " << peak_early(ramped));
+  // measured: 1.68 at full speed, 1.50 ramped
+  CHECK(peak_early(ramped) < 0.95 * peak_early(full));
+}

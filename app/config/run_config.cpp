@@ -186,7 +186,7 @@ ConsolidationDef read_consolidation(const JsonNode& n) {
 ShearDef read_shear(const JsonNode& n) {
   n.allow_only({"type", "path", "b", "plane_strain", "sigma2", "sigma3", "strain_rate", "inertial_number",
                 "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell", "volume_gain",
-                "volume_integral", "friction"});
+                "volume_integral", "friction", "ramp_strain"});
   ShearDef s;
   static const ShearPath paths[] = {ShearPath::true_triaxial, ShearPath::triaxial_compression,
                                     ShearPath::triaxial_extension, ShearPath::plane_strain,
@@ -221,6 +221,7 @@ ShearDef read_shear(const JsonNode& n) {
   s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
   s.rate = read_rate(n);
   s.axial_strain = n.number_in("axial_strain", s.axial_strain, 0, 0.9, true);
+  s.ramp_strain = n.number_in("ramp_strain", s.ramp_strain, 0, s.axial_strain);
   s.max_steps = max_steps(n, s.max_steps);
   s.friction = optional_number(n, "friction", 0, 10);
   return s;
