@@ -207,6 +207,26 @@ class Loop {
     return e;
   }
 
+  // The error of each seed's runs alone (RMS of the combined errors over the tests), per
+  // seed in the evaluation's order; inf where a run failed.
+  std::vector<double> seed_errors(const Evaluation& e) const {
+    std::vector<double> out;
+    for (size_t j = 0;; ++j) {
+      double sum = 0;
+      size_t n = 0;
+      for (const auto& [t, runs] : e.runs) {
+        if (j >= runs.size()) return out;
+        const double c = runs[j] ? curve_error(runs[j]->curve, data_.at(t).curve, def_.max_axial_strain, def_.ratio)
+                                       .combined(def_.weight_ratio, def_.weight_eps_v)
+                                 : INFINITY;
+        sum += std::isfinite(c) ? c * c : INFINITY;
+        ++n;
+      }
+      if (n == 0) return out;
+      out.push_back(std::sqrt(sum / static_cast<double>(n)));
+    }
+  }
+
   // Fits `params` (applied after `fixed`) to the train tests; prints a line per evaluation.
   Evaluation fit(const std::string& label, const Settings& fixed, const std::vector<FitParameter>& params,
                  FitOptions opt, FitResult* result) {

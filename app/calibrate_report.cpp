@@ -93,9 +93,22 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   if (t.value("decided_by", "") == "refit") {
     h << "<p>Refitted with each of them (train error after the refit): ";
     for (const Json& x : t["refits"]) h << html_escaped(x.value("effect", "")) << " " << num(x["train_error"], "%.4f") << "; ";
-    if (t.value("refit_lowered_error", true))
-      h << "the lowest decides: " << html_escaped(t.value("verdict", "?")) << " (the projection's top: "
-        << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
+    if (t.value("refit_lowered_error", true) && t.contains("refit_choice") && t["refit_choice"].is_object()) {
+      const Json& c = t["refit_choice"];
+      h << "each refit that lowered the declared fit's train error was run on " << c["seeds"].size()
+        << " packing seeds; " << html_escaped(c.value("rule", "")) << " (mean margin " << num(c["margin_to_projection_top"], "%.4f")
+        << ", its standard error " << num(c["margin_noise"], "%.4f") << "): " << html_escaped(t.value("verdict", "?"))
+        << " (the projection's top: " << html_escaped(t.value("projection_top", "?")) << ").";
+      if (!c.value("told_apart", true)) {
+        h << " <b>Not told apart</b> from ";
+        for (const Json& x : c["not_told_from"]) h << html_escaped(x.get<std::string>()) << "; ";
+        h << "their refits' errors differ within the seeds' scatter: more packing seeds, a larger specimen or another "
+             "test path would tell.";
+      }
+      h << "</p>\n";
+    } else if (t.value("refit_lowered_error", true))
+      h << "the one that lowered the declared fit's train error: " << html_escaped(t.value("verdict", "?"))
+        << " (the projection's top: " << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
     else
       h << "none lowered the declared fit's train error, so no effect is named (the projection's top: "
         << html_escaped(t.value("projection_top", "?")) << ").</p>\n";

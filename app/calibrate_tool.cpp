@@ -8,6 +8,7 @@
 #include "campaign.hpp"
 #include "output_folder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -289,25 +290,70 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
         for (const TraceScore& s : tr.ranking)
           if (s.name == name.get<std::string>() && s.significant) refits.push_back(refit(*effect_named(s.name)));
   }
-  // the lowest train error decides; on a tie the projection's top. An effect is named
-  // only if its refit lowers the declared fit's train error: a refit that ends where the
-  // declared model is (its parameters back at their off values, the same error) says the
-  // effect is not needed, and the residual stays unexplained
+  // An effect is named only if its refit lowers the declared fit's train error: a refit
+  // that ends where the declared model is (its parameters back at their off values, the
+  // same error) says the effect is not needed, and the residual stays unexplained. Between
+  // several that do, each refit's point is run on the noise seeds as well, and the lowest
+  // mean error over the seeds replaces the projection's top only where it is beyond the
+  // seeds' scatter of the difference (choose_refit); otherwise the projection's top stands.
   auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
+  std::vector<size_t> lowering;  // in the ranking's order: the projection's top first
+  for (size_t k = 0; k < refits.size(); ++k)
+    if (train_error(refits[k]) < before.overall) lowering.push_back(k);
+  const bool lowered = !lowering.empty();
   size_t best = 0;
   for (size_t k = 1; k < refits.size(); ++k)
     if (train_error(refits[k]) < train_error(refits[best])) best = k;
-  const bool lowered = !refits.empty() && train_error(refits[best]) < before.overall;
+  std::map<size_t, std::vector<double>> over_seeds;
+  Json choice_json = nullptr;
+  if (lowering.size() == 1) best = lowering.front();
+  if (lowering.size() > 1) {
+    std::fprintf(stderr, "granlab calibrate: %zu refits lower the train error; their points on %zu packing seeds\n",
+                 lowering.size(), seeds.size());
+    std::vector<std::vector<double>> errs;
+    for (size_t k : lowering) {
+      errs.push_back(loop.seed_errors(loop.evaluate(refits[k].after.settings, def.train, seeds)));
+      over_seeds[k] = errs.back();
+    }
+    const RefitChoice ch = choose_refit(errs);
+    best = lowering[ch.chosen];
+    const bool by_noise = ch.chosen == 0 && ch.margin > 0;  // a lower mean error elsewhere, within its noise
+    const auto lowest = std::min_element(ch.mean_error.begin(), ch.mean_error.end()) - ch.mean_error.begin();
+    choice_json = {{"seeds", seeds}, {"candidates", lowering.size()},
+                   {"lowest_mean_error", refits[lowering[static_cast<size_t>(lowest)]].effect->name},
+                   {"margin_to_projection_top", ch.margin}, {"margin_noise", ch.margin_noise},
+                   {"rule", by_noise ? "the projection's top stands: the lower mean error is within twice its standard error over the seeds"
+                                     : ch.chosen == 0 ? "the projection's top has the lowest mean error over the seeds"
+                                                      : "the lowest mean error over the seeds, beyond twice its standard error"}};
+    Json alike_after = Json::array();
+    for (size_t k : ch.not_told_from) alike_after.push_back(refits[lowering[k]].effect->name);
+    choice_json["told_apart"] = alike_after.empty();
+    choice_json["not_told_from"] = alike_after;
+    std::fprintf(stderr, "granlab calibrate: %s (margin %.4f, its noise %.4f)\n", choice_json["rule"].get<std::string>().c_str(),
+                 ch.margin, ch.margin_noise);
+    if (!alike_after.empty())
+      std::fprintf(stderr, "granlab calibrate: %s is not told from %s by these data either: their refits' errors differ "
+                   "within the seeds' scatter (more packing seeds, a larger specimen or another path would tell)\n",
+                   refits[best].effect->name.c_str(), alike_after.dump().c_str());
+  }
   const EffectDef* chosen = lowered ? refits[best].effect : nullptr;
   const std::string verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : "unexplained";
   Evaluation after = chosen ? refits[best].after : before;
   Json after_json = chosen ? refits[best].json : Json(nullptr);
   Json refits_json = Json::array();
-  for (const Refit& r : refits)
-    refits_json.push_back({{"effect", r.effect->name}, {"train_error", std::isfinite(r.after.overall) ? Json(r.after.overall) : Json(nullptr)},
-                           {"parameters", r.json["parameters"]}, {"evaluations", r.json["evaluations"]}});
-  if (refits.size() > 1 && lowered)
-    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s has the lowest train error\n",
+  for (size_t k = 0; k < refits.size(); ++k) {
+    const Refit& r = refits[k];
+    Json j = {{"effect", r.effect->name}, {"train_error", std::isfinite(r.after.overall) ? Json(r.after.overall) : Json(nullptr)},
+              {"parameters", r.json["parameters"]}, {"evaluations", r.json["evaluations"]}};
+    if (over_seeds.count(k)) {
+      Json e = Json::array();
+      for (double v : over_seeds[k]) e.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
+      j["seed_errors"] = e;
+    }
+    refits_json.push_back(j);
+  }
+  if (lowering.size() > 1)
+    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s is named\n",
                  refits.size(), verdict.c_str());
   if (!refits.empty() && !lowered)
     std::fprintf(stderr, "granlab calibrate: no refit lowered the declared fit's train error (%.4f; the best refit, %s, %.4f): unexplained\n",
@@ -330,7 +376,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   out["trace"] = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
                   {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", verdict},
                   {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
-                  {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)},
+                  {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},
                   {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   out["after"] = after_json;
 

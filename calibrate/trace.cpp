@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <tuple>
+#include <utility>
 
 namespace granlab {
 
@@ -93,6 +95,51 @@ TraceResult trace_residual(const Eigen::VectorXd& r, const Eigen::MatrixXd& decl
       }
   }
   return out;
+}
+
+namespace {
+
+// mean and standard error of the paired differences a_s - b_s (a failed run of a counts
+// as beyond any margin)
+std::pair<double, double> paired_margin(const std::vector<double>& a, const std::vector<double>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  if (n == 0) return {0.0, 0.0};
+  double s = 0, s2 = 0;
+  for (size_t j = 0; j < n; ++j) {
+    const double d = std::isfinite(a[j]) ? a[j] - b[j] : INFINITY;
+    s += d, s2 += d * d;
+  }
+  const double mean = s / static_cast<double>(n);
+  const double se = n >= 2 && std::isfinite(mean)
+                        ? std::sqrt(std::max(0.0, (s2 - s * s / static_cast<double>(n)) / static_cast<double>(n - 1)) / static_cast<double>(n))
+                        : 0.0;
+  return {mean, se};
+}
+
+}  // namespace
+
+RefitChoice choose_refit(const std::vector<std::vector<double>>& errors) {
+  RefitChoice c;
+  for (const std::vector<double>& e : errors) {
+    double sum = 0;
+    for (double v : e) sum += std::isfinite(v) ? v : INFINITY;
+    c.mean_error.push_back(e.empty() ? INFINITY : sum / static_cast<double>(e.size()));
+  }
+  size_t best = 0;
+  for (size_t k = 1; k < errors.size(); ++k)
+    if (c.mean_error[k] < c.mean_error[best]) best = k;
+  if (best != 0) {
+    std::tie(c.margin, c.margin_noise) = paired_margin(errors[0], errors[best]);
+    if (c.margin > 2 * c.margin_noise) c.chosen = best;
+  }
+  // told apart from every other refit: each one's error above the chosen's by more than
+  // twice the standard error of the difference, on two seeds or more
+  for (size_t k = 0; k < errors.size(); ++k) {
+    if (k == c.chosen) continue;
+    const auto [m, se] = paired_margin(errors[k], errors[c.chosen]);
+    if (!(errors[k].size() >= 2 && m > 2 * se)) c.not_told_from.push_back(k);
+  }
+  return c;
 }
 
 }  // namespace granlab

@@ -65,4 +65,25 @@ TraceResult trace_residual(const Eigen::VectorXd& residual, const Eigen::MatrixX
 double unexplained_norm2(const Eigen::VectorXd& r, const Eigen::MatrixXd& a, const WeightBounds& bounds = {},
                          Eigen::VectorXd* c = nullptr);
 
+// Choosing between refits that the trace did not tell apart. Refit 0 is the projection's
+// top, the others its alike candidates; errors[k][s] is refit k's train error on packing
+// seed s alone, every refit's point run on the same seeds (the fit seeds and the noise
+// seeds). The refit of lowest mean error over the seeds replaces the projection's top
+// only if the paired difference d_s = errors[0][s] - errors[k][s] has a mean beyond twice
+// its standard error (the alike rule's two sigma): at a few hundred grains two refits'
+// errors on one packing differ by that packing's scatter, and the refit would decide by
+// noise. With one seed the lower error decides (no noise to compare against). Whichever
+// is chosen, not_told_from names the refits it is not resolved against by the same test.
+struct RefitChoice {
+  size_t chosen = 0;
+  double margin = 0;        // mean paired difference to the projection's top (0 when chosen is it)
+  double margin_noise = 0;  // its standard error over the seeds
+  std::vector<double> mean_error;  // per refit, over the seeds (inf when a seed failed)
+  // the refits the chosen one is not told from: their paired difference to it within twice
+  // its standard error (every other one with a single seed)
+  std::vector<size_t> not_told_from;
+};
+
+RefitChoice choose_refit(const std::vector<std::vector<double>>& errors);
+
 }  // namespace granlab

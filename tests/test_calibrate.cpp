@@ -310,6 +310,38 @@ TEST_CASE("the trace names a planted effect, none for noise, unexplained for wha
   CHECK(unexplained_norm2(shift, declared) == Approx(0).margin(1e-9));
 }
 
+TEST_CASE("between alike refits, a lower error within the seeds' scatter leaves the projection's top", "[calibrate]") {
+  // refit 0 is the projection's top. Over three packings the other is lower by 0.02 on
+  // average but by +0.07, -0.04, +0.03: the paired mean 0.02, its standard error
+  // sd(0.07, -0.04, 0.03) / sqrt 3 = 0.0321, so the margin is within two of it
+  const RefitChoice noisy = choose_refit({{0.20, 0.25, 0.22}, {0.13, 0.29, 0.19}});
+  CHECK(noisy.chosen == 0);
+  CHECK(noisy.margin == Approx(0.02).margin(1e-12));
+  CHECK(noisy.margin_noise == Approx(0.0321455).epsilon(1e-5));
+  CHECK(noisy.mean_error[1] < noisy.mean_error[0]);
+  CHECK(noisy.not_told_from == std::vector<size_t>{1});
+  // the same mean margin on every packing is beyond its noise: the lower one is named
+  const RefitChoice steady = choose_refit({{0.20, 0.25, 0.22}, {0.18, 0.23, 0.20}});
+  CHECK(steady.chosen == 1);
+  CHECK(steady.margin_noise == Approx(0.0).margin(1e-12));
+  CHECK(steady.not_told_from.empty());
+  // the lowest of three is compared, not the first lower one
+  const RefitChoice three = choose_refit({{0.30, 0.31}, {0.25, 0.26}, {0.10, 0.11}});
+  CHECK(three.chosen == 2);
+  CHECK(three.not_told_from.empty());
+  // the top lowest: it stands, margin 0
+  const RefitChoice top = choose_refit({{0.10, 0.12}, {0.20, 0.21}});
+  CHECK(top.chosen == 0);
+  CHECK(top.margin == 0);
+  // one seed: nothing to measure the scatter with, the lower error decides
+  const RefitChoice one = choose_refit({{0.20}, {0.19}});
+  CHECK(one.chosen == 1);
+  CHECK(one.not_told_from == std::vector<size_t>{0});  // but not resolved: no scatter to resolve it against
+  // a failed run of the top's point counts against it; of another's, against that one
+  CHECK(choose_refit({{0.20, INFINITY}, {0.21, 0.22}}).chosen == 1);
+  CHECK(choose_refit({{0.20, 0.22}, {0.10, INFINITY}}).chosen == 0);
+}
+
 TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibrate]") {
   const std::vector<FitParameter> p = {{"x", 0, 1, 0.5}, {"y", -2, 2, 0}};
   FitOptions o;
