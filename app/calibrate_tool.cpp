@@ -297,7 +297,9 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   // mean error over the seeds replaces the projection's top only where it is beyond the
   // seeds' scatter of the difference (choose_refit); otherwise the projection's top stands.
   auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
-  std::vector<size_t> lowering;  // in the ranking's order: the projection's top first
+  // in the ranking's order: its first stands for the projection's top (the top itself
+  // unless its refit did not lower the error)
+  std::vector<size_t> lowering;
   for (size_t k = 0; k < refits.size(); ++k)
     if (train_error(refits[k]) < before.overall) lowering.push_back(k);
   const bool lowered = !lowering.empty();
