@@ -96,8 +96,12 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     if (t.value("refit_lowered_error", true) && t.contains("refit_choice") && t["refit_choice"].is_object()) {
       const Json& c = t["refit_choice"];
       h << "each refit that lowered the declared fit's train error was run on " << c["seeds"].size()
-        << " packing seeds; " << html_escaped(c.value("rule", "")) << " (mean margin " << num(c["margin_to_projection_top"], "%.4f")
-        << ", its standard error " << num(c["margin_noise"], "%.4f") << "): " << html_escaped(t.value("verdict", "?"))
+        << " packing seeds; " << html_escaped(c.value("rule", ""));
+      const Json& margin = c["margin_to_projection_top"];
+      if (!margin.is_number() || margin.get<double>() != 0.0)
+        h << " (mean margin " << num(c["margin_to_projection_top"], "%.4f") << ", its standard error "
+          << num(c["margin_noise"], "%.4f") << ")";
+      h << ": " << html_escaped(t.value("verdict", "?"))
         << " (the projection's top: " << html_escaped(t.value("projection_top", "?")) << ").";
       if (!c.value("told_apart", true)) {
         h << " <b>Not told apart</b> from ";

@@ -323,7 +323,8 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
     const auto lowest = std::min_element(ch.mean_error.begin(), ch.mean_error.end()) - ch.mean_error.begin();
     choice_json = {{"seeds", seeds}, {"candidates", lowering.size()},
                    {"lowest_mean_error", refits[lowering[static_cast<size_t>(lowest)]].effect->name},
-                   {"margin_to_projection_top", ch.margin}, {"margin_noise", ch.margin_noise},
+                   {"margin_to_projection_top", std::isfinite(ch.margin) ? Json(ch.margin) : Json(nullptr)},
+                   {"margin_noise", ch.margin_noise},
                    {"rule", by_noise ? "the projection's top stands: the lower mean error is within twice its standard error over the seeds"
                                      : ch.chosen == 0 ? "the projection's top has the lowest mean error over the seeds"
                                                       : "the lowest mean error over the seeds, beyond twice its standard error"}};
