@@ -609,7 +609,7 @@ TEST_CASE("a data set converted by a user, Toyoura sand, reads unchanged: stress
 }
 
 TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibrate][example]") {
-  // examples/calibration/large/ (CALIBRATION.md, session 25): each test the mean curve of
+  // examples/calibration/large/ (CALIBRATION.md, sessions 25-26): each test the mean curve of
   // eight 4,000-sphere packings, run by hand (minutes); here only that they read
   const fs::path dir = fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration" / "large";
   const CalibrationDef control = read_calibration((dir / "control.json").string());
@@ -626,4 +626,12 @@ TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibr
   REQUIRE(h.size() == 4);
   CHECK(h.at("hertz_50kPa").curve.eps_a[1] == Approx(0.0002));  // every 0.02 % up to 0.4 %
   CHECK(h.at("hertz_50kPa").curve.size() == 67);
+  // the same set with the platens started from rest, in the data's model and the declared one
+  const CalibrationDef ramp = read_calibration((dir / "hertz_ramp.json").string());
+  CHECK(ramp.effects.size() == 3);
+  const auto hr = read_measured(ramp.curve_files, ramp.programme_file, ramp.eps_v_sign);
+  REQUIRE(hr.size() == 4);
+  CHECK(hr.at("hertz_ramp_400kPa").curve.size() == 67);
+  const Json model_ramp = read_json_file((dir / "model_ramp.json").string());
+  CHECK(model_ramp["stages"][2]["ramp_strain"] == 0.002);
 }

@@ -19,6 +19,9 @@ core, as a `granlab run` sweep.
               0.8; platens and walls young 2e11 Pa) sheared at friction 0.5; 50, 100, 200,
               400 kPa, every 0.02 % up to 0.4 %, where the contacts' stiffness shows (the
               strain to mobilise them is about 1 / kappa, 1e-4 here), then every 0.1 %
+    hertz_ramp  the hertz set on model_ramp.json: the platens start from rest, their speed
+              rising over 0.2 % of axial strain (the full-speed start's transient hides
+              the first tenth of a percent)
 """
 import csv, json, os, subprocess, sys, tempfile
 
@@ -37,6 +40,9 @@ def hertz(m):
     m["wall_material"] = dict(HERTZ_WALLS)
 
 
+# the model each set edits (model.json unless named here)
+MODEL = {"hertz_ramp": "model_ramp.json"}
+
 SETS = {
     "control": (control, [100, 200, 300], [round(0.1 * k, 2) for k in range(1, 51)],
                 "the shear stage's friction 0.45"),
@@ -44,6 +50,7 @@ SETS = {
               [round(0.02 * k, 2) for k in range(0, 21)] + [round(0.1 * k, 2) for k in range(5, 51)],
               "Hertz-Mindlin contacts, grains young 1.35e11 Pa, walls 2e11 Pa, poisson 0.25, restitution 0.8"),
 }
+SETS["hertz_ramp"] = SETS["hertz"]
 
 
 def shear_records(macro):
@@ -66,7 +73,10 @@ def at(rows, e):
     raise ValueError("axial strain %.2f %% outside the records (%.3f to %.3f)" % (e, rows[0][0], rows[-1][0]))
 
 
-def make(granlab, here, model, name):
+def make(granlab, here, name):
+    model_file = MODEL.get(name, "model.json")
+    with open(os.path.join(here, model_file)) as f:
+        model = json.load(f)
     edit, stresses, grid, description = SETS[name]
     curves = [["test_id", "eps_a_pct", "eps_v_pct", "sigma_r_kPa", "sigma_v_kPa"]]
     programme = [["test_id", "sigma_r0_kPa", "e0"]]
@@ -94,8 +104,8 @@ def make(granlab, here, model, name):
                 curves.append([test, "%.2f" % e, "%.4f" % mean[0], "%.3f" % mean[1], "%.3f" % mean[2]])
             programme.append([test, str(kpa), "%.4f" % (sum(e0) / len(e0))])
     with open(os.path.join(here, name + ".csv"), "w") as f:
-        f.write("# source: granlab, examples/calibration/large/make_data.py: model.json with %s; "
-                "the mean curve of packing seeds %d-%d\n" % (description, SEEDS[0], SEEDS[-1]))
+        f.write("# source: granlab, examples/calibration/large/make_data.py: %s with %s; "
+                "the mean curve of packing seeds %d-%d\n" % (model_file, description, SEEDS[0], SEEDS[-1]))
         f.write("# conventions: as the Karlsruhe file: compression positive; eps_v > 0 = contraction; "
                 "sigma_r radial (sigma3), sigma_v axial (sigma1)\n")
         csv.writer(f, lineterminator="\n").writerows(curves)
@@ -107,11 +117,9 @@ def make(granlab, here, model, name):
 
 def main(granlab, only):
     here = os.path.dirname(os.path.abspath(__file__))
-    with open(os.path.join(here, "model.json")) as f:
-        model = json.load(f)
     for name in SETS:
         if not only or name in only:
-            make(granlab, here, model, name)
+            make(granlab, here, name)
 
 
 if __name__ == "__main__":
