@@ -422,8 +422,8 @@ TEST_CASE("hidden rough walls, which the trace's features tie with rolling resis
           "[calibrate][hidden]") {
   // platen.csv: the declared model with wall friction 0.4 (make_data.py). Both candidates
   // raise the stress ratio and the dilation; the projection ranks them within its
-  // uncertainty (0.916 against 0.915), so both are refitted and the refit's train error
-  // decides (0.150 with rough walls, 0.205 with rolling resistance).
+  // uncertainty (0.945 against 0.927), so both are refitted; rough walls, the projection's
+  // top, also has the lower error after its refit (0.150 against 0.214 with rolling).
   fs::path d;
   const Json c = calibrate_hidden("platen", d);
   INFO(c["trace"].dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
