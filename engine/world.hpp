@@ -65,13 +65,16 @@ struct Contact {
 };
 static_assert(sizeof(Contact) == 56, "Contact record layout changed: check cache use");
 
-struct ContactLoad {
+// One cache line each, aligned: the gather reads a body's side-B loads scattered over
+// the array, and a 56-byte record straddled two lines seven times in eight.
+struct alignas(64) ContactLoad {
   Vec3 force;           // N, total contact force at the last step (0 if apart), on the side the record names
   Vec3 point;           // m, contact point at the last step
   float friction_work;  // J, slip dissipation (sliding and rolling) during the last step (shared by both bodies)
   float damping_work;   // J, dashpot dissipation during the last step
+  double unused = 0;    // the line's rest, zero (a checkpoint writes the records' bytes)
 };
-static_assert(sizeof(ContactLoad) == 56, "ContactLoad layout changed: check cache use");
+static_assert(sizeof(ContactLoad) == 64, "ContactLoad layout changed: check cache use");
 
 // The contacts of one kind (sub-sphere pairs, or sub-spheres on walls), sorted by key:
 // the records, their loads at the last step, and with rolling resistance (material.hpp)
