@@ -54,15 +54,6 @@ inline ContactOutput touch(Contact& c, ContactLoad& load, Vec3* couple, const Co
   return out;
 }
 
-// A block's sums on one wall.
-struct WallSum {
-  Vec3 force = Vec3::Zero();  // on the wall
-  double work = 0;            // J, by the wall on the particles this step
-  double fn = 0;              // N, sum of the normal force magnitudes
-  double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
-  int touching = 0;
-};
-
 }  // namespace
 
 // Pairs are taken in chunks of this many records per scheduling unit; inside a chunk the
@@ -91,6 +82,10 @@ void World::set_balances() {
   body_balance_.set(cost);
 }
 
+// The pairs and then the wall contacts, in one parallel region: a thread done with its
+// pairs goes on to its wall blocks without waiting at a barrier between the two (they
+// write apart and read only the poses and velocities), and the step forks its threads
+// once for both. The worst overlap ratio is a maximum, the same for any order.
 void World::compute_contact_forces() {
   const double dt = settings.dt;
   const size_t np = pairs.size();
@@ -98,16 +93,18 @@ void World::compute_contact_forces() {
   uint8_t* const touched = pair_touching_.data();
   const std::array<uint32_t, 2>* const subs = pair_subs_.data();
   const size_t chunks = (np + kPairChunk - 1) / kPairChunk;
+  const size_t wall_blocks = prepare_wall_sums();
   double worst = 0;
 #pragma omp parallel reduction(max : worst)
   {
-    const thread_clock::BusySpan span(thread_clock::Loop::pairs);
-    // each thread a consecutive run of chunks, shared by their cost (pair_balance_)
     int thread = 0, threads = 1;
 #ifdef _OPENMP
     thread = omp_get_thread_num();
     threads = omp_get_num_threads();
 #endif
+    {
+    const thread_clock::BusySpan span(thread_clock::Loop::pairs);
+    // each thread a consecutive run of chunks, shared by their cost (pair_balance_)
     size_t first = 0, last = 0;
     pair_balance_.range(chunks, thread, threads, first, last);
     for (size_t chunk = first; chunk < last; ++chunk) {
@@ -187,76 +184,95 @@ void World::compute_contact_forces() {
         touch_lanes.template operator()<1>(k1, d1, dist2_1);
       }
     }
+    }
+    // the wall blocks, shared by count
+    const thread_clock::BusySpan span(thread_clock::Loop::walls);
+    const size_t first = wall_blocks * thread / threads, last = wall_blocks * (thread + 1) / threads;
+    for (size_t block = first; block < last; ++block) worst = std::max(worst, wall_contact_block(block));
   }
-  max_overlap_ratio_seen_ = std::max(worst, wall_contact_forces());
+  max_overlap_ratio_seen_ = worst;
+  sum_wall_blocks();
 }
 
 // Wall contacts in blocks: each block also sums its forces on the walls, their work
 // and their touching contacts, while the records are in its core's cache; the block
 // sums are added in block order (deterministic; a serial pass over the records after
-// the parallel loop read half of them from the other core's cache). Returns the worst
-// overlap ratio.
-double World::wall_contact_forces() {
+// the parallel loop read half of them from the other core's cache). The blocks' sums
+// live in scratch of the calling thread, kept between steps (no allocation in the step
+// once sized), which the threads of the force phase share.
+struct World::WallSum {
+  Vec3 force = Vec3::Zero();  // on the wall
+  double work = 0;            // J, by the wall on the particles this step
+  double fn = 0;              // N, sum of the normal force magnitudes
+  double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
+  int touching = 0;
+};
+
+// the calling thread's scratch: 0, the blocks' sums; 1, the walls' totals
+std::vector<World::WallSum>& World::wall_scratch(int which) {
+  thread_local std::vector<WallSum> scratch[2];
+  return scratch[which];
+}
+
+size_t World::prepare_wall_sums() {
+  const size_t blocks = (wall_contacts.size() + kReductionBlock - 1) / kReductionBlock;
+  std::vector<WallSum>& part = wall_scratch(0);
+  part.assign(blocks * walls.size(), WallSum{});
+  wall_sums_ = part.data();
+  return blocks;
+}
+
+double World::wall_contact_block(size_t block) {
   const double dt = settings.dt;
   const size_t nw = wall_contacts.size();
-  const size_t n_walls = walls.size();
-  // scratch of the calling thread, kept between steps: no allocation in the step once
-  // sized (bound to references, which the parallel blocks share; a thread_local named
-  // inside them would be each worker's own)
-  thread_local std::vector<WallSum> wall_part_scratch;
-  thread_local std::vector<double> wall_worst_scratch;
-  std::vector<WallSum>& wall_part = wall_part_scratch;
-  std::vector<double>& wall_worst = wall_worst_scratch;
-  const size_t wall_blocks = (nw + kReductionBlock - 1) / kReductionBlock;
-  wall_part.assign(wall_blocks * n_walls, WallSum{});
-  wall_worst.assign(wall_blocks, 0.0);
-  for_blocks(nw, thread_clock::Loop::walls, nullptr, [&](size_t begin, size_t end, size_t block) {
-    WallSum* sums = &wall_part[block * n_walls];
-    double block_worst = 0;
-    for (size_t k = begin; k < end; ++k) {
-      Contact& c = wall_contacts[k];
-      ContactLoad& load = wall_contacts.loads[k];
-      Vec3* couple = rolling_ ? &wall_contacts.couples[k] : nullptr;
-      const Wall& w = walls[c.sub_b];
-      const double r = sub_radius[c.sub_a];
-      const Vec3& p = sub_position[c.sub_a];
-      const double dist = (p[w.axis] - w.position) * w.normal_sign();
-      if (dist >= r) {
-        separate(c, load, couple);
-        continue;
-      }
-      ContactGeometry g;
-      g.normal = Vec3::Zero();
-      g.normal[w.axis] = w.normal_sign();  // from the wall into the sub-sphere
-      g.overlap = r - dist;
-      load.point = p - g.normal * (r - 0.5 * g.overlap);
-      const uint32_t b = sub_body[c.sub_a];
-      Vec3 vw = Vec3::Zero();
-      vw[w.axis] = w.velocity;
-      g.rel_velocity = velocity[b] + ang_velocity[b].cross(load.point - position[b]) - vw;
-      g.eff_mass = mass[b];
-      g.eff_radius = r;
-      // walls do not turn
-      const ContactOutput out = touch(c, load, couple, pair_params[c.params], g, ang_velocity[b], dt);
-      block_worst = std::max(block_worst, g.overlap / r);
-      WallSum& ws = sums[c.sub_b];
-      ws.force -= out.force;
-      ws.work += out.force[w.axis] * w.velocity * dt;
-      ws.fn += out.fn;
-      ws.fn_velocity += out.fn * velocity[b][w.axis];
-      ++ws.touching;
+  const size_t begin = block * kReductionBlock, end = std::min(nw, begin + kReductionBlock);
+  WallSum* sums = wall_sums_ + block * walls.size();
+  double block_worst = 0;
+  for (size_t k = begin; k < end; ++k) {
+    Contact& c = wall_contacts[k];
+    ContactLoad& load = wall_contacts.loads[k];
+    Vec3* couple = rolling_ ? &wall_contacts.couples[k] : nullptr;
+    const Wall& w = walls[c.sub_b];
+    const double r = sub_radius[c.sub_a];
+    const Vec3& p = sub_position[c.sub_a];
+    const double dist = (p[w.axis] - w.position) * w.normal_sign();
+    if (dist >= r) {
+      separate(c, load, couple);
+      continue;
     }
-    wall_worst[block] = block_worst;
-  });
-  double worst = 0;
-  for (double x : wall_worst) worst = std::max(worst, x);
+    ContactGeometry g;
+    g.normal = Vec3::Zero();
+    g.normal[w.axis] = w.normal_sign();  // from the wall into the sub-sphere
+    g.overlap = r - dist;
+    load.point = p - g.normal * (r - 0.5 * g.overlap);
+    const uint32_t b = sub_body[c.sub_a];
+    Vec3 vw = Vec3::Zero();
+    vw[w.axis] = w.velocity;
+    g.rel_velocity = velocity[b] + ang_velocity[b].cross(load.point - position[b]) - vw;
+    g.eff_mass = mass[b];
+    g.eff_radius = r;
+    // walls do not turn
+    const ContactOutput out = touch(c, load, couple, pair_params[c.params], g, ang_velocity[b], dt);
+    block_worst = std::max(block_worst, g.overlap / r);
+    WallSum& ws = sums[c.sub_b];
+    ws.force -= out.force;
+    ws.work += out.force[w.axis] * w.velocity * dt;
+    ws.fn += out.fn;
+    ws.fn_velocity += out.fn * velocity[b][w.axis];
+    ++ws.touching;
+  }
+  return block_worst;
+}
 
+void World::sum_wall_blocks() {
+  const size_t n_walls = walls.size();
+  const std::vector<WallSum>& wall_part = wall_scratch(0);
+  const size_t blocks = n_walls ? wall_part.size() / n_walls : 0;
   std::fill(wall_force.begin(), wall_force.end(), Vec3::Zero());
   std::fill(wall_contact_count.begin(), wall_contact_count.end(), 0);
-  thread_local std::vector<WallSum> wall_total_scratch;
-  std::vector<WallSum>& wall_total = wall_total_scratch;
+  std::vector<WallSum>& wall_total = wall_scratch(1);
   wall_total.assign(n_walls, WallSum{});
-  for (size_t block = 0; block < wall_worst.size(); ++block)
+  for (size_t block = 0; block < blocks; ++block)
     for (size_t i = 0; i < n_walls; ++i) {
       const WallSum& ws = wall_part[block * n_walls + i];
       wall_force[i] += ws.force;
@@ -267,7 +283,6 @@ double World::wall_contact_forces() {
     }
   for (size_t i = 0; i < n_walls; ++i)
     wall_contact_velocity[i] = wall_total[i].fn > 0 ? wall_total[i].fn_velocity / wall_total[i].fn : 0.0;
-  return worst;
 }
 
 }  // namespace granlab
