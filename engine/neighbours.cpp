@@ -129,8 +129,7 @@ void World::rebuild_neighbours() {
   }
 
   // 3. new records, with the history of the pairs that were candidates before
-  rebuild_list(pairs, pair_keys, false);
-  index_pairs();
+  rebuild_list(pairs, pair_keys, false);  // with the pairs' dense index
   rebuild_list(wall_contacts, wall_keys, true);
 
   // 4. body -> contacts index, in key order for a fixed summation order
@@ -171,41 +170,66 @@ void World::index_pairs() {
 }
 
 // New records for the candidate keys (each thread's, in thread order: sorted), with the
-// history (spring, couple) of the keys that were candidates before.
+// history (spring, couple) of the keys that were candidates before, and their loads
+// zeroed; for the pairs also their dense index (pair_subs_, pair_touching_), all in one
+// parallel pass. Each thread finds the old records of its consecutive run by one binary
+// search and then a merge walk (both lists sorted by key): the same records as a search
+// for each (which, with the serial passes this one replaced, took three quarters of the
+// time of the candidates' search on bench_cases a).
 void World::rebuild_list(ContactList& list, const std::vector<std::vector<uint64_t>>& keys, bool wall) {
-  size_t total = 0;
-  for (const auto& k : keys) total += k.size();
+  std::vector<size_t> key_start(keys.size() + 1, 0);
+  for (size_t t = 0; t < keys.size(); ++t) key_start[t + 1] = key_start[t] + keys[t].size();
+  const size_t total = key_start.back();
   std::vector<Contact> fresh(total);
-  std::vector<Vec3> fresh_couple(rolling_ ? total : 0, Vec3::Zero());
-  size_t at = 0;
-  for (const auto& k : keys)
-    for (uint64_t key : k) fresh[at++].key = key;
+  std::vector<Vec3> fresh_couple;
+  if (rolling_) fresh_couple.resize(total);
+  list.loads.resize(total);
+  if (!wall) pair_subs_.resize(total), pair_touching_.resize(total);
   const std::vector<Contact>& old = list.records;
+  const ContactLoad zero_load{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f};
 #pragma omp parallel
   {
     const thread_clock::BusySpan span(thread_clock::Loop::records);
-#pragma omp for schedule(static) nowait
-    for (size_t c = 0; c < total; ++c) {
+    int t = 0, threads = 1;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+    threads = omp_get_num_threads();
+#endif
+    const size_t c0 = total * t / threads, c1 = total * (t + 1) / threads;
+    // the key list holding record c0, and the old records from the first key of the run
+    size_t list_of = 0;
+    while (list_of + 1 < keys.size() && key_start[list_of + 1] <= c0) ++list_of;
+    auto it = old.begin();
+    if (c0 < c1) {
+      const uint64_t first_key = keys[list_of][c0 - key_start[list_of]];
+      it = std::lower_bound(old.begin(), old.end(), first_key, [](const Contact& x, uint64_t key) { return x.key < key; });
+    }
+    for (size_t c = c0; c < c1; ++c) {
+      while (c >= key_start[list_of + 1]) ++list_of;
+      const uint64_t key = keys[list_of][c - key_start[list_of]];
       Contact& r = fresh[c];
-      r.sub_a = wall ? static_cast<uint32_t>(r.key >> 8) : static_cast<uint32_t>(r.key >> 32);
-      r.sub_b = wall ? static_cast<uint32_t>(r.key & 0xff) : static_cast<uint32_t>(r.key & 0xffffffffu);
-      const int ma = body_material[sub_body[r.sub_a]];
-      const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
-      r.params = static_cast<uint32_t>(ma * materials.size() + mb);
-      r.touching = 0;
-      r.spring = Vec3::Zero();
-      r.overlap = 0;
-      auto it = std::lower_bound(old.begin(), old.end(), r.key,
-                                 [](const Contact& x, uint64_t key) { return x.key < key; });
-      if (it != old.end() && it->key == r.key) {
+      while (it != old.end() && it->key < key) ++it;
+      if (it != old.end() && it->key == key) {
         r = *it;
         if (rolling_) fresh_couple[c] = list.couples[it - old.begin()];
+      } else {
+        r.key = key;
+        r.sub_a = wall ? static_cast<uint32_t>(key >> 8) : static_cast<uint32_t>(key >> 32);
+        r.sub_b = wall ? static_cast<uint32_t>(key & 0xff) : static_cast<uint32_t>(key & 0xffffffffu);
+        const int ma = body_material[sub_body[r.sub_a]];
+        const int mb = wall ? walls[r.sub_b].material : body_material[sub_body[r.sub_b]];
+        r.params = static_cast<uint32_t>(ma * materials.size() + mb);
+        r.touching = 0;
+        r.spring = Vec3::Zero();
+        r.overlap = 0;
+        if (rolling_) fresh_couple[c] = Vec3::Zero();
       }
+      list.loads[c] = zero_load;
+      if (!wall) pair_subs_[c] = {r.sub_a, r.sub_b}, pair_touching_[c] = r.touching != 0;
     }
   }
   list.records.swap(fresh);
   list.couples.swap(fresh_couple);
-  list.loads.assign(total, ContactLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f});
 }
 
 }  // namespace granlab
