@@ -183,6 +183,7 @@ void World::rebuild_list(ContactList& list, const std::vector<std::vector<uint64
   std::vector<Contact> fresh(total);
   std::vector<Vec3> fresh_couple;
   if (rolling_) fresh_couple.resize(total);
+  list.loads.reserve(total);  // exactly (a resize alone would grow the capacity by half again or more)
   list.loads.resize(total);
   if (!wall) pair_subs_.resize(total), pair_touching_.resize(total);
   const std::vector<Contact>& old = list.records;
