@@ -82,6 +82,20 @@ void World::set_balances() {
   body_balance_.set(cost);
 }
 
+// A block's sums on one wall (wall_contact_block).
+struct World::WallSum {
+  Vec3 force = Vec3::Zero();  // on the wall
+  double work = 0;            // J, by the wall on the particles this step
+  double fn = 0;              // N, sum of the normal force magnitudes
+  double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
+  int touching = 0;
+};
+
+std::vector<World::WallSum>& World::wall_scratch(int which) {
+  thread_local std::vector<WallSum> scratch[2];
+  return scratch[which];
+}
+
 // The pairs and then the wall contacts, in one parallel region: a thread done with its
 // pairs goes on to its wall blocks without waiting at a barrier between the two (they
 // write apart and read only the poses and velocities), and the step forks its threads
@@ -93,7 +107,10 @@ void World::compute_contact_forces() {
   uint8_t* const touched = pair_touching_.data();
   const std::array<uint32_t, 2>* const subs = pair_subs_.data();
   const size_t chunks = (np + kPairChunk - 1) / kPairChunk;
-  const size_t wall_blocks = prepare_wall_sums();
+  const size_t wall_blocks = (wall_contacts.size() + kReductionBlock - 1) / kReductionBlock;
+  std::vector<WallSum>& wall_sums = wall_scratch(0);  // each block's sums on each wall
+  wall_sums.assign(wall_blocks * walls.size(), WallSum{});
+  WallSum* const sums = wall_sums.data();
   double worst = 0;
 #pragma omp parallel reduction(max : worst)
   {
@@ -102,93 +119,94 @@ void World::compute_contact_forces() {
     thread = omp_get_thread_num();
     threads = omp_get_num_threads();
 #endif
-    {
-    const thread_clock::BusySpan span(thread_clock::Loop::pairs);
-    // each thread a consecutive run of chunks, shared by their cost (pair_balance_)
-    size_t first = 0, last = 0;
-    pair_balance_.range(chunks, thread, threads, first, last);
-    for (size_t chunk = first; chunk < last; ++chunk) {
-      // L touching pairs k[l], their centre-to-centre vectors and squared distances: the
-      // geometry, the law and the records, each step lane by lane
-      auto touch_lanes = [&]<int L>(const size_t (&k)[L], const Vec3 (&d)[L], const double (&dist2)[L]) {
-        ContactGeometry g[L];
-        const ContactParams* params[L];
-        const ContactGeometry* geom[L];
-        Vec3* springs[L];
-        ContactOutput out[L];
-        for (int l = 0; l < L; ++l) {
-          Contact& c = pairs[k[l]];
-          ContactLoad& load = pairs.loads[k[l]];
-          const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
-          const double sum = ra + rb;
-          const double dist = std::sqrt(dist2[l]);
-          g[l].normal = d[l] / dist;
-          g[l].overlap = sum - dist;
-          load.point = sub_position[c.sub_a] + g[l].normal * (ra - 0.5 * g[l].overlap);
-          const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
-          const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
-          const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
-          g[l].rel_velocity = vb - va;
-          g[l].eff_mass = effective_mass(mass[ba], mass[bb]);
-          g[l].eff_radius = ra * rb / sum;
-          params[l] = &pair_params[c.params];
-          geom[l] = &g[l];
-          springs[l] = &c.spring;
-        }
-        contact_force_lanes<L>(params, geom, dt, springs, out);
-        double rolling_work[L] = {};
-        if (rolling_) {
-          double fn[L];
-          Vec3 rel_omega[L];
-          Vec3* couples[L];
+    {  // the pairs
+      const thread_clock::BusySpan span(thread_clock::Loop::pairs);
+      // each thread a consecutive run of chunks, shared by their cost (pair_balance_)
+      size_t first = 0, last = 0;
+      pair_balance_.range(chunks, thread, threads, first, last);
+      for (size_t chunk = first; chunk < last; ++chunk) {
+        // L touching pairs k[l], their centre-to-centre vectors and squared distances: the
+        // geometry, the law and the records, each step lane by lane
+        auto touch_lanes = [&]<int L>(const size_t (&k)[L], const Vec3 (&d)[L], const double (&dist2)[L]) {
+          ContactGeometry g[L];
+          const ContactParams* params[L];
+          const ContactGeometry* geom[L];
+          Vec3* springs[L];
+          ContactOutput out[L];
           for (int l = 0; l < L; ++l) {
-            const Contact& c = pairs[k[l]];
-            fn[l] = out[l].fn;
-            rel_omega[l] = ang_velocity[sub_body[c.sub_b]] - ang_velocity[sub_body[c.sub_a]];
-            couples[l] = &pairs.couples[k[l]];
+            Contact& c = pairs[k[l]];
+            ContactLoad& load = pairs.loads[k[l]];
+            const double ra = sub_radius[c.sub_a], rb = sub_radius[c.sub_b];
+            const double sum = ra + rb;
+            const double dist = std::sqrt(dist2[l]);
+            g[l].normal = d[l] / dist;
+            g[l].overlap = sum - dist;
+            load.point = sub_position[c.sub_a] + g[l].normal * (ra - 0.5 * g[l].overlap);
+            const uint32_t ba = sub_body[c.sub_a], bb = sub_body[c.sub_b];
+            const Vec3 va = velocity[ba] + ang_velocity[ba].cross(load.point - position[ba]);
+            const Vec3 vb = velocity[bb] + ang_velocity[bb].cross(load.point - position[bb]);
+            g[l].rel_velocity = vb - va;
+            g[l].eff_mass = effective_mass(mass[ba], mass[bb]);
+            g[l].eff_radius = ra * rb / sum;
+            params[l] = &pair_params[c.params];
+            geom[l] = &g[l];
+            springs[l] = &c.spring;
           }
-          rolling_moment_lanes<L>(params, geom, fn, rel_omega, dt, couples, rolling_work);
+          contact_force_lanes<L>(params, geom, dt, springs, out);
+          double rolling_work[L] = {};
+          if (rolling_) {
+            double fn[L];
+            Vec3 rel_omega[L];
+            Vec3* couples[L];
+            for (int l = 0; l < L; ++l) {
+              const Contact& c = pairs[k[l]];
+              fn[l] = out[l].fn;
+              rel_omega[l] = ang_velocity[sub_body[c.sub_b]] - ang_velocity[sub_body[c.sub_a]];
+              couples[l] = &pairs.couples[k[l]];
+            }
+            rolling_moment_lanes<L>(params, geom, fn, rel_omega, dt, couples, rolling_work);
+          }
+          for (int l = 0; l < L; ++l) {
+            Contact& c = pairs[k[l]];
+            record_touch(c, pairs.loads[k[l]], g[l], out[l], rolling_work[l]);
+            worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
+          }
+        };
+        size_t pending_k[2];
+        Vec3 pending_d[2];
+        double pending_dist2[2];
+        int pending = 0;
+        const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
+        for (size_t k = begin; k < end; ++k) {
+          const uint32_t a = subs[k][0], b = subs[k][1];
+          const Vec3 d = sub_position[b] - sub_position[a];
+          const double sum = sub_radius[a] + sub_radius[b];
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= sum * sum) {
+            if (touched[k]) separate(pairs[k], pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr);
+            touched[k] = 0;
+            continue;
+          }
+          touched[k] = 1;
+          pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
+          if (++pending == 2) {
+            touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
+            pending = 0;
+          }
         }
-        for (int l = 0; l < L; ++l) {
-          Contact& c = pairs[k[l]];
-          record_touch(c, pairs.loads[k[l]], g[l], out[l], rolling_work[l]);
-          worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
-        }
-      };
-      size_t pending_k[2];
-      Vec3 pending_d[2];
-      double pending_dist2[2];
-      int pending = 0;
-      const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
-      for (size_t k = begin; k < end; ++k) {
-        const uint32_t a = subs[k][0], b = subs[k][1];
-        const Vec3 d = sub_position[b] - sub_position[a];
-        const double sum = sub_radius[a] + sub_radius[b];
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= sum * sum) {
-          if (touched[k]) separate(pairs[k], pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr);
-          touched[k] = 0;
-          continue;
-        }
-        touched[k] = 1;
-        pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
-        if (++pending == 2) {
-          touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
-          pending = 0;
+        if (pending == 1) {
+          const size_t k1[1] = {pending_k[0]};
+          const Vec3 d1[1] = {pending_d[0]};
+          const double dist2_1[1] = {pending_dist2[0]};
+          touch_lanes.template operator()<1>(k1, d1, dist2_1);
         }
       }
-      if (pending == 1) {
-        const size_t k1[1] = {pending_k[0]};
-        const Vec3 d1[1] = {pending_d[0]};
-        const double dist2_1[1] = {pending_dist2[0]};
-        touch_lanes.template operator()<1>(k1, d1, dist2_1);
-      }
-    }
     }
     // the wall blocks, shared by count
     const thread_clock::BusySpan span(thread_clock::Loop::walls);
     const size_t first = wall_blocks * thread / threads, last = wall_blocks * (thread + 1) / threads;
-    for (size_t block = first; block < last; ++block) worst = std::max(worst, wall_contact_block(block));
+    for (size_t block = first; block < last; ++block)
+      worst = std::max(worst, wall_contact_block(block, sums + block * walls.size()));
   }
   max_overlap_ratio_seen_ = worst;
   sum_wall_blocks();
@@ -198,35 +216,12 @@ void World::compute_contact_forces() {
 // and their touching contacts, while the records are in its core's cache; the block
 // sums are added in block order (deterministic; a serial pass over the records after
 // the parallel loop read half of them from the other core's cache). The blocks' sums
-// live in scratch of the calling thread, kept between steps (no allocation in the step
-// once sized), which the threads of the force phase share.
-struct World::WallSum {
-  Vec3 force = Vec3::Zero();  // on the wall
-  double work = 0;            // J, by the wall on the particles this step
-  double fn = 0;              // N, sum of the normal force magnitudes
-  double fn_velocity = 0;     // N m/s, sum of normal force magnitude times body velocity
-  int touching = 0;
-};
-
-// the calling thread's scratch: 0, the blocks' sums; 1, the walls' totals
-std::vector<World::WallSum>& World::wall_scratch(int which) {
-  thread_local std::vector<WallSum> scratch[2];
-  return scratch[which];
-}
-
-size_t World::prepare_wall_sums() {
-  const size_t blocks = (wall_contacts.size() + kReductionBlock - 1) / kReductionBlock;
-  std::vector<WallSum>& part = wall_scratch(0);
-  part.assign(blocks * walls.size(), WallSum{});
-  wall_sums_ = part.data();
-  return blocks;
-}
-
-double World::wall_contact_block(size_t block) {
+// live in scratch of the thread that calls the force phase, kept between steps (no
+// allocation in the step once sized), which its threads share.
+double World::wall_contact_block(size_t block, WallSum* sums) {
   const double dt = settings.dt;
   const size_t nw = wall_contacts.size();
   const size_t begin = block * kReductionBlock, end = std::min(nw, begin + kReductionBlock);
-  WallSum* sums = wall_sums_ + block * walls.size();
   double block_worst = 0;
   for (size_t k = begin; k < end; ++k) {
     Contact& c = wall_contacts[k];

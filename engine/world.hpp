@@ -323,15 +323,14 @@ class World {
   void update_sub_positions();
   void check_health() const;
   void rebuild_list(ContactList& list, const std::vector<std::vector<uint64_t>>& keys, bool wall);
-  // The wall contacts of the force phase, in blocks of kReductionBlock records: the
-  // blocks' sums on the walls made ready (returns the block count), one block's contacts
-  // (returns its worst overlap ratio; from any thread of the phase), and the sums added
-  // in block order into wall_force, wall_contact_count, the wall work and velocities.
-  size_t prepare_wall_sums();
-  double wall_contact_block(size_t block);
+  // The wall contacts of the force phase, in blocks of kReductionBlock records: one
+  // block's contacts, its sums on each wall into `sums` (returns its worst overlap
+  // ratio; from any thread of the phase), and the blocks' sums added in block order into
+  // wall_force, wall_contact_count, the wall work and velocities.
+  struct WallSum;  // a block's sums on one wall (contacts.cpp)
+  double wall_contact_block(size_t block, WallSum* sums);
   void sum_wall_blocks();
-  struct WallSum;               // a block's sums on one wall (contacts.cpp)
-  WallSum* wall_sums_ = nullptr;  // the blocks' sums (contacts.cpp's scratch), set by prepare_wall_sums
+  // the calling thread's scratch: 0, the blocks' sums on the walls; 1, the walls' totals
   static std::vector<WallSum>& wall_scratch(int which);
   // every field of the state, in one order (world_state.cpp)
   template <class IO, class W>
