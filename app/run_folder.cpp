@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <iterator>
 #include <optional>
@@ -321,6 +322,9 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"d50", sum.d50},
             {"prepared_void_ratio", sum.prepared_void_ratio},
             {"compaction_friction", sum.compaction_friction},
+            // a prepare stage's own densest and loosest packings, and the Dr reached between them
+            {"prepared_e_range", sum.prepared_e_loosest > 0 ? Json::array({sum.prepared_e_densest, sum.prepared_e_loosest}) : Json(nullptr)},
+            {"prepared_relative_density", std::isfinite(sum.prepared_relative_density) ? Json(sum.prepared_relative_density) : Json(nullptr)},
             // where the time went: the step's phases, and the rest (servo, records,
             // frames with their Voronoi cells, preparation trials' copies)
             {"phase_seconds", {{"neighbours", sum.phases.neighbours},

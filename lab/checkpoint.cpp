@@ -18,6 +18,7 @@ void stage_fields(IO& io, S& st) {
   io.field(p.lo), io.field(p.hi), io.field(p.e_lo), io.field(p.e_hi), io.field(p.have_lo), io.field(p.have_hi);
   io.field(p.trials), io.field(p.best_e), io.field(p.best_mu), io.field(p.in_trial), io.field(p.purpose);
   io.field(p.mu), io.field(p.phase), io.field(p.phase_begun), io.field(p.k), io.field(p.saved), io.field(p.axes);
+  io.field(p.f_lo), io.field(p.f_hi), io.field(p.kept);
 }
 
 // The fields, then the prepare stage's worlds where present (the membrane is the bench's).

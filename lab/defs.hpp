@@ -62,13 +62,27 @@ inline constexpr long kStageMaxSteps = 2000000;
 // on to a packing that holds the stress on all three (the same P2 slab: e 0.56).
 enum class CompactionEnd { mean_stress, every_axis };
 
+enum class PrepareSearch { bisection, false_position };
+
 struct PrepareDef {
-  double void_ratio = 0;  // target e0 (required)
+  // The target, one of the two: e0 itself, or a relative density Dr in [0, 1] of the
+  // specimen's own range, e0 = e_loosest - Dr (e_loosest - e_densest), where e_densest
+  // and e_loosest are this stage's trials at the ends of its friction range (the
+  // frictionless and the most frictional compaction of the same loose specimen).
+  double void_ratio = 0;                   // target e0
+  std::optional<double> relative_density;  // target Dr (then void_ratio is unused)
   double stress = 0;      // Pa (required)
-  double tolerance = 0.01;  // in e
+  double tolerance = 0.01;  // in e, for either target
   // compaction friction range of the bisection; empty: [0, the material's friction]
   std::optional<std::pair<double, double>> friction;
   int trials = 8;
+  // How the next trial's friction is chosen inside the bracket: its middle (bisection), or
+  // where the line through the bracket's two trials reaches the target e (false position,
+  // the Illinois variant: an end kept twice has its distance from the target halved). e
+  // rises steeply with a small compaction friction and flattens beyond (spheres at I =
+  // 1e-3: e 0.818 at 0, 0.838 at 0.008, 0.908 at 0.5), where halving the friction takes
+  // many trials to reach a dense target and false position a few.
+  PrepareSearch search = PrepareSearch::bisection;
   std::optional<double> rolling_friction;  // mu_r meanwhile (the material's)
   CompactionEnd until = CompactionEnd::mean_stress;  // each trial's compaction
   // how still a trial must settle before its e is read: within settle_tolerance of the

@@ -14,6 +14,7 @@
 #include "specimen.hpp"
 
 #include <functional>
+#include <limits>
 #include <string>
 
 namespace granlab {
@@ -49,6 +50,11 @@ struct RunSummary {
   double d50 = 0;
   double prepared_void_ratio = 0;  // e reached by a prepare stage (0: none)
   double compaction_friction = 0;  // the compaction friction that reached it
+  // the prepare stage's densest and loosest trials (the ends of its friction range), and
+  // the relative density of the e reached between them (0, 0, NaN: the range not measured,
+  // a void-ratio target met by the densest trial alone)
+  double prepared_e_densest = 0, prepared_e_loosest = 0;
+  double prepared_relative_density = std::numeric_limits<double>::quiet_NaN();
   World::Timers phases;            // s, the step's phases over the whole run (World::timers)
 };
 

@@ -5,6 +5,7 @@
 #include "../analysis/micro_measures.hpp"
 #include "servo.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -162,7 +163,9 @@ void run_stage(Bench& b, const CompactionDef& s) {
 
 // Bisection on the compaction friction: each trial compacts a copy of the loose specimen
 // to the stress and consolidates it there to the stage's settle criteria (by default 1 %
-// of the stress, unbalanced force index 0.02); the looser the more friction. The specimen
+// of the stress, unbalanced force index 0.02); the looser the more friction. The first two
+// trials are the ends of the friction range, the specimen's densest and loosest packings
+// at this rate: a relative-density target becomes a void ratio between them. The specimen
 // itself stays the loose one until the end; the bisection and the trial in progress are
 // in b.state (a checkpoint keeps them).
 void run_stage(Bench& b, const PrepareDef& s) {
@@ -175,6 +178,9 @@ void run_stage(Bench& b, const PrepareDef& s) {
     st.speed_cap = b.consolidation_cap(s.stress);
     p.lo = range.first, p.hi = range.second;
   }
+  const bool by_dr = s.relative_density.has_value();
+  // the target e: known from the start, or once both ends of the range are
+  auto target = [&]() { return by_dr ? p.e_hi - *s.relative_density * (p.e_hi - p.e_lo) : s.void_ratio; };
   ConsolidationDef settle;
   settle.stress = s.stress;
   settle.tolerance = s.settle_tolerance;
@@ -184,7 +190,8 @@ void run_stage(Bench& b, const PrepareDef& s) {
     p.k = k + 1;
     b.pause(0);
   };
-  // the trial p.mu, from where it stands; returns the void ratio it reaches
+  // the trial p.mu, from where it stands; returns the void ratio it reaches (the trial's
+  // world stays in st.trial)
   auto run_trial = [&]() {
     World& trial = *st.trial;
     if (p.phase == 0) {
@@ -200,14 +207,25 @@ void run_stage(Bench& b, const PrepareDef& s) {
     p.phase_begun = true;
     if (!consolidate_to(trial, b.box, settle, b.def.servo, st.speed_cap, k, p.axes, resumed, pause_here))
       b.fail("a trial consolidation did not settle within max_steps");
-    const double e = void_ratio(trial, b.box, b.sp.solid_volume);
-    if (p.best_e < 0 || std::abs(e - s.void_ratio) < std::abs(p.best_e - s.void_ratio)) {
-      p.best_e = e, p.best_mu = p.mu;
-      st.best = trial;
+    return void_ratio(trial, b.box, b.sp.solid_volume);
+  };
+  // keeps the trial just run if it is the closest to the target so far (before the target
+  // of a relative density is known, the first trial is kept)
+  auto keep_if_closest = [&](double e, double mu) {
+    const bool known = !by_dr || p.have_hi;
+    if (p.best_e < 0 || (known && std::abs(e - target()) < std::abs(p.best_e - target()))) {
+      p.best_e = e, p.best_mu = mu;
+      st.best = std::move(st.trial);
     }
     p.in_trial = false;
     st.trial.reset();
-    return e;
+  };
+  // the middle trial's friction: the bracket's middle, or its false position kept off the
+  // ends by 5 % of the bracket (so that the bracket always shrinks)
+  auto next_friction = [&]() {
+    if (s.search == PrepareSearch::bisection || !(p.f_hi > p.f_lo)) return 0.5 * (p.lo + p.hi);
+    const double t = std::clamp(-p.f_lo / (p.f_hi - p.f_lo), 0.05, 0.95);
+    return p.lo + t * (p.hi - p.lo);
   };
   auto start_trial = [&](int purpose, double mu) {
     p.in_trial = true, p.purpose = purpose, p.mu = mu;
@@ -219,31 +237,54 @@ void run_stage(Bench& b, const PrepareDef& s) {
       const int purpose = p.purpose;
       const double mu = p.mu, e = run_trial();
       if (purpose == 0) p.e_lo = e, p.have_lo = true;
-      if (purpose == 1) p.e_hi = e, p.have_hi = true;
-      if (purpose == 2) (e < s.void_ratio ? p.lo : p.hi) = mu, ++p.trials;
+      if (purpose == 1) p.e_hi = e, p.have_hi = true, p.f_lo = p.e_lo - target(), p.f_hi = p.e_hi - target();
+      if (purpose == 2) {
+        const int moved = e < target() ? -1 : +1;
+        (moved < 0 ? p.lo : p.hi) = mu;
+        (moved < 0 ? p.f_lo : p.f_hi) = e - target();
+        if (moved == p.kept) (moved < 0 ? p.f_hi : p.f_lo) *= 0.5;  // Illinois: the end that stays, nearer
+        p.kept = moved;
+        ++p.trials;
+      }
+      keep_if_closest(e, mu);
     } else if (!p.have_lo) {
       start_trial(0, p.lo);
     } else if (!p.have_hi) {
-      if (std::abs(p.e_lo - s.void_ratio) <= s.tolerance)
+      if (!by_dr && std::abs(p.e_lo - s.void_ratio) <= s.tolerance)
         p.e_hi = p.e_lo, p.have_hi = true;
       else
         start_trial(1, p.hi);
-    } else if (std::abs(p.best_e - s.void_ratio) > s.tolerance && p.trials < s.trials && s.void_ratio > p.e_lo &&
-               s.void_ratio < p.e_hi) {
-      start_trial(2, 0.5 * (p.lo + p.hi));
+    } else if (std::abs(p.best_e - target()) > s.tolerance && p.trials < s.trials && target() > p.e_lo &&
+               target() < p.e_hi) {
+      start_trial(2, next_friction());
     } else {
       break;
     }
   }
-  if (std::abs(p.best_e - s.void_ratio) > s.tolerance) {
+  const bool measured_hi = by_dr || p.e_hi != p.e_lo;  // the loosest end was run, not taken from the densest
+  if (by_dr && !(p.e_hi > p.e_lo)) {
     char msg[320];
-    std::snprintf(msg, sizeof msg, "e0 = %.4f is not reached within %.4f: compaction friction %.3g..%.3g gives e = %.4f..%.4f, the closest e = %.4f (friction %.4g) after %d trials",
-                  s.void_ratio, s.tolerance, range.first, range.second, p.e_lo, p.e_hi, p.best_e, p.best_mu, p.trials);
+    std::snprintf(msg, sizeof msg, "Dr = %.3f has no range to lie in: compaction friction %.3g gives e = %.4f and %.3g gives e = %.4f (a wider friction range, or a rate slow enough for each compaction to end jammed)",
+                  *s.relative_density, range.first, p.e_lo, range.second, p.e_hi);
+    b.fail(msg);
+  }
+  if (std::abs(p.best_e - target()) > s.tolerance) {
+    char msg[400];
+    if (by_dr)
+      std::snprintf(msg, sizeof msg, "Dr = %.3f (e0 = %.4f between the densest e = %.4f and the loosest e = %.4f of compaction friction %.3g..%.3g) is not reached within %.4f in e: the closest e = %.4f (friction %.4g) after %d trials",
+                    *s.relative_density, target(), p.e_lo, p.e_hi, range.first, range.second, s.tolerance, p.best_e, p.best_mu, p.trials);
+    else
+      std::snprintf(msg, sizeof msg, "e0 = %.4f is not reached within %.4f: compaction friction %.3g..%.3g gives e = %.4f..%.4f, the closest e = %.4f (friction %.4g) after %d trials",
+                    s.void_ratio, s.tolerance, range.first, range.second, p.e_lo, p.e_hi, p.best_e, p.best_mu, p.trials);
     b.fail(msg);
   }
   b.w = *st.best;
   b.sum.prepared_void_ratio = p.best_e;
   b.sum.compaction_friction = p.best_mu;
+  if (measured_hi) {
+    b.sum.prepared_e_densest = p.e_lo, b.sum.prepared_e_loosest = p.e_hi;
+    b.sum.prepared_relative_density = (p.e_hi - p.best_e) / (p.e_hi - p.e_lo);
+  }
   b.consolidation_stress = s.stress;
   b.rate_now = 0;
 }

@@ -28,8 +28,10 @@ inline constexpr double kSettledStrain = 0.005;
 // A prepare stage's bisection on the compaction friction and its trial in progress (a
 // compaction, then a consolidation, of a copy of the loose specimen).
 struct PrepareState {
-  double lo = 0, hi = 0, e_lo = 0, e_hi = 0;  // the bracket and the void ratios at its ends
+  double lo = 0, hi = 0, e_lo = 0, e_hi = 0;  // the bracket, and the void ratios at the ends of the range
   bool have_lo = false, have_hi = false;
+  double f_lo = 0, f_hi = 0;  // false position: the bracket ends' e less the target (Illinois-scaled)
+  int kept = 0;               // false position: the end the last trial moved (-1 lo, +1 hi, 0 none)
   int trials = 2;
   double best_e = -1, best_mu = 0;  // the closest trial so far (StageState::best)
   bool in_trial = false;

@@ -79,6 +79,20 @@ TEST_CASE("a run config that leaves keys out reads as the structs' defaults", "[
   CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/tolerance:") == 0);
   settled["stages"][0]["settle"] = {{"max_unbalance", 0.01}};
   CHECK(error_of([&] { read_run(settled); }).find("/stages/0/settle/max_unbalance: unknown key") == 0);
+  // a prepare stage's target: e0 or a relative density, exactly one, Dr within [0, 1]
+  Json by_dr = minimal_run();
+  by_dr["stages"][0].erase("void_ratio");
+  by_dr["stages"][0]["relative_density"] = 0.85;
+  const PrepareDef pd = std::get<PrepareDef>(read_run(by_dr).stages[0]);
+  CHECK(pd.relative_density == 0.85);
+  by_dr["stages"][0]["relative_density"] = 1.2;
+  CHECK(error_of([&] { read_run(by_dr); }).find("/stages/0/relative_density: expected a number in [0, 1]") == 0);
+  by_dr["stages"][0]["void_ratio"] = 0.7;
+  CHECK(error_of([&] { read_run(by_dr); }).find("/stages/0: expected one target") == 0);
+  by_dr["stages"][0].erase("void_ratio");
+  by_dr["stages"][0].erase("relative_density");
+  CHECK(error_of([&] { read_run(by_dr); }).find("/stages/0: expected a target") == 0);
+  CHECK_FALSE(std::get<PrepareDef>(read.stages[0]).relative_density.has_value());
   // when a compaction ends, in the compaction stage and in the prepare stage's trials:
   // by the mean wall stress unless told; every_axis read; anything else refused by path
   Json until = minimal_run();

@@ -293,6 +293,59 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
   CHECK(unbalanced_force_index(*strict.world) < 0.005);
 }
 
+TEST_CASE("prepare reaches a relative density between the specimen's own densest and loosest packings", "[lab]") {
+  // the clumps of the test above; Dr = 1 is the frictionless trial itself, Dr = 0.5 the
+  // middle of the range its two end trials measure (friction 0 and 0.5)
+  RunDef def = small_run_def();
+  def.specimen.templates = {{"ball", test::tetra4()}};
+  PrepareDef prepare;
+  prepare.relative_density = 1.0;
+  prepare.stress = 1e5;
+  prepare.tolerance = 0.004;
+  prepare.friction = std::pair{0.0, 0.5};
+  prepare.rate.inertial_number = 1e-2;
+  def.stages = {prepare};
+  Specimen sp1 = build_specimen(def);
+  const RunSummary densest = run_stages(def, sp1, {});
+  const double e_d = densest.prepared_e_densest, e_l = densest.prepared_e_loosest;
+  INFO("the specimen's range: e " << e_d << " (friction 0) to " << e_l << " (friction 0.5)");
+  REQUIRE(e_l > e_d + 0.02);  // friction's looseness is measured, not assumed
+  CHECK(densest.prepared_void_ratio == e_d);
+  CHECK(densest.compaction_friction == 0);
+  CHECK(densest.prepared_relative_density == 1);
+
+  prepare.relative_density = 0.5;
+  prepare.tolerance = 0.15 * (e_l - e_d);
+  def.stages = {prepare};
+  Specimen sp = build_specimen(def);
+  const RunSummary mid = run_stages(def, sp, {});
+  INFO("Dr 0.5: e " << mid.prepared_void_ratio << " (Dr " << mid.prepared_relative_density << ") with compaction friction "
+                    << mid.compaction_friction);
+  CHECK(mid.prepared_e_densest == e_d);  // the same two end trials, to the bit
+  CHECK(mid.prepared_e_loosest == e_l);
+  CHECK(std::abs(mid.prepared_void_ratio - 0.5 * (e_d + e_l)) <= prepare.tolerance);
+  CHECK(mid.prepared_relative_density == Approx((e_l - mid.prepared_void_ratio) / (e_l - e_d)));
+  CHECK(std::abs(mid.prepared_relative_density - 0.5) <= 0.15);
+  CHECK(mid.compaction_friction > 0);
+  CHECK(mid.compaction_friction < 0.5);
+  CHECK(mid.final_void_ratio == Approx(mid.prepared_void_ratio).epsilon(1e-3));
+
+  // false position reaches the dense target Dr = 0.9 within 4 % of the range in the
+  // default 8 trials, by a friction strictly inside the bracket's first half
+  prepare.relative_density = 0.9;
+  prepare.tolerance = 0.04 * (e_l - e_d);
+  prepare.search = PrepareSearch::false_position;
+  def.stages = {prepare};
+  Specimen fp = build_specimen(def);
+  const RunSummary dense = run_stages(def, fp, {});
+  INFO("Dr 0.9 by false position: e " << dense.prepared_void_ratio << " (Dr " << dense.prepared_relative_density
+                                      << ") with compaction friction " << dense.compaction_friction);
+  CHECK(dense.prepared_e_densest == e_d);
+  CHECK(std::abs(dense.prepared_relative_density - 0.9) <= 0.04);
+  CHECK(dense.compaction_friction > 0);
+  CHECK(dense.compaction_friction < 0.25);
+}
+
 TEST_CASE("a slab compacted until every axis passes the stress is dense along all three, where by the mean its thin axis can end it loose", "[lab]") {
   // 216 spheres in a slab 3 : 0.4 : 2 (about two grains thick), compacted frictionless at
   // I = 1e-2: on packing seed 6 the thin axis jams first, and its wall stress alone (211

@@ -110,11 +110,15 @@ CompactionEnd compaction_end(const JsonNode& n) {
 }
 
 PrepareDef read_prepare(const JsonNode& n) {
-  n.allow_only({"type", "void_ratio", "stress", "tolerance", "friction", "trials", "strain_rate",
-                "inertial_number", "max_steps", "rolling_friction", "settle", "until"});
+  n.allow_only({"type", "void_ratio", "relative_density", "stress", "tolerance", "friction", "trials",
+                "strain_rate", "inertial_number", "max_steps", "rolling_friction", "settle", "until", "search"});
   PrepareDef s;
-  if (!n.has("void_ratio")) throw ConfigError(n.child_path("void_ratio"), "required key is missing");
-  s.void_ratio = n.number_in("void_ratio", s.void_ratio, 0, 100, true);
+  const bool by_e = n.has("void_ratio"), by_dr = n.has("relative_density");
+  if (by_e == by_dr)
+    throw ConfigError(n.path(), by_e ? "expected one target, \"void_ratio\" or \"relative_density\", not both"
+                                     : "expected a target: \"void_ratio\" (e0) or \"relative_density\" (Dr in [0, 1])");
+  if (by_e) s.void_ratio = n.number_in("void_ratio", s.void_ratio, 0, 100, true);
+  if (by_dr) s.relative_density = n.number_in("relative_density", 0, 0, 1);
   s.stress = required_stress(n);
   s.tolerance = n.number_in("tolerance", s.tolerance, 0, 1, true);
   if (n.has("friction")) {
@@ -124,6 +128,8 @@ PrepareDef read_prepare(const JsonNode& n) {
     if (!(s.friction->first >= 0 && s.friction->second > s.friction->first)) f.fail("expected 0 <= lowest < highest");
   }
   s.trials = static_cast<int>(n.integer("trials", s.trials, 2, 100));
+  s.search = n.choice("search", "bisection", {"bisection", "false_position"}) == "false_position" ? PrepareSearch::false_position
+                                                                                                   : PrepareSearch::bisection;
   s.rolling_friction = optional_number(n, "rolling_friction", 0, 10);
   s.until = compaction_end(n);
   if (n.has("settle")) {

@@ -29,11 +29,14 @@
 //              their means over these steps), "frames": number of frames over shearing (20)}
 // }
 // Stages:
-//   {"type": "prepare", "void_ratio": e0, "stress": p0, "tolerance": 0.01 (in e),
-//    "friction": [lo, hi] (compaction friction range; [0, the material's]), "trials": 8,
-//    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection on the compaction
-//    friction, each trial a compaction and consolidation of a copy of the loose specimen;
-//    summary.json reports the e0 reached and the friction used; "rolling_friction" as in
+//   {"type": "prepare", "void_ratio": e0 | "relative_density": Dr in [0, 1], "stress": p0,
+//    "tolerance": 0.01 (in e), "friction": [lo, hi] (compaction friction range; [0, the
+//    material's]), "trials": 8, "search": "bisection" | "false_position",
+//    "strain_rate" | "inertial_number"}: reaches e0 at p0 by bisection (or false position)
+//    on the compaction friction, each trial a compaction and consolidation of a copy of the
+//    loose specimen; a Dr target is the e0 that far between the trials at lo (the
+//    densest) and hi (the loosest); summary.json reports the e0 reached, the friction
+//    used, and the range and Dr where both ends were run; "rolling_friction" as in
 //    compaction; "settle": {"tolerance": 0.01, "max_unbalanced": 0.02}, the criteria a
 //    trial's consolidation must meet before its e is read (those of a consolidation stage
 //    that follows, so that e0 is read as it is sheared); "until" as in compaction, for
