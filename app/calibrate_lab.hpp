@@ -116,9 +116,16 @@ class Laboratory {
   double initial_state_value(const MeasuredTest& t) const {
     const InitialStateDef& is = def_.initial_state;
     if (!is.from_relative_density) return t.e0;
-    const double dr = std::isfinite(t.relative_density) ? t.relative_density
-                                                        : (is.data_e_max - t.e0) / (is.data_e_max - is.data_e_min);
-    return is.model_at_loosest + dr * (is.model_at_densest - is.model_at_loosest);
+    return is.model_at_loosest + relative_density(t) * (is.model_at_densest - is.model_at_loosest);
+  }
+
+  // the test's relative density: the programme's Dr0, else from its e0 and the data's e
+  // range where the initial state gives one (NaN without either)
+  double relative_density(const MeasuredTest& t) const {
+    if (std::isfinite(t.relative_density)) return t.relative_density;
+    const InitialStateDef& is = def_.initial_state;
+    if (!is.from_relative_density) return NAN;
+    return (is.data_e_max - t.e0) / (is.data_e_max - is.data_e_min);
   }
 
   // Runs every config (the finished ones are found in the cache); a failed run gives

@@ -392,6 +392,10 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
                     {"initial_state_value", def.initial_state.pointer.empty() ? Json(nullptr) : Json(lab.initial_state_value(data.at(t)))},
                     {"rows_left_out", data.at(t).rows_left_out}, {"b_measured", def.measured_b.at(t)}, {"b_model", def.b_pointer.empty() ? def.model_b : def.measured_b.at(t)},
                     {"e0_model", r0 ? r0->summary.value("e0", NAN) : NAN},
+                    {"relative_density_measured", std::isfinite(lab.relative_density(data.at(t))) ? Json(lab.relative_density(data.at(t))) : Json(nullptr)},
+                    // a prepare stage's Dr reached and its densest and loosest e (null without one)
+                    {"relative_density_model", r0 ? r0->summary.value("prepared_relative_density", Json(nullptr)) : Json(nullptr)},
+                    {"e_range_model", r0 ? r0->summary.value("prepared_e_range", Json(nullptr)) : Json(nullptr)},
                     {"kappa", r0 ? r0->summary.value("kappa", NAN) : NAN},
                     {"inertial_number", r0 ? r0->summary.value("inertial_number", NAN) : NAN},
                     {"run_before", r0 ? Json(r0->name) : Json(nullptr)}};

@@ -583,6 +583,31 @@ TEST_CASE("true triaxial data: each test's b read from its sigma_2 and set in it
   CHECK_THROWS_WITH(read_calibration((d / "c.json").string()), Catch::Contains("(no sigma_2 column: conventional triaxial compression)"));
 }
 
+TEST_CASE("a test's relative density reaches its run: the programme's Dr0, else from e0 and the data's e range", "[calibrate][example]") {
+  // examples/calibration/karlsruhe_dr.json maps each test's Dr0 onto its model's prepare
+  // stage, the specimen's own densest (Dr = 1) and loosest (Dr = 0) trials
+  const fs::path dir = fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration";
+  const CalibrationDef def = read_calibration((dir / "karlsruhe_dr.json").string());
+  CHECK(def.initial_state.pointer == "/stages/0/relative_density");
+  const auto data = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
+  const calibration::Laboratory lab(def, data, scratch("calibrate", "dr_mapping"), CalibrateOptions{});
+  // TMD21: Dr0 85.2 %, TMD11: 56.7 % (the programme's column, not its e0 0.7328 / 0.8401)
+  CHECK(lab.test_config({}, "TMD21", 5)["stages"][0]["relative_density"] == Approx(0.852));
+  CHECK(lab.test_config({}, "TMD11", 5)["stages"][0]["relative_density"] == Approx(0.567));
+  CHECK(read_run(lab.test_config({}, "TMD21", 5)).stages.size() == 3);  // a run granlab reads
+  // a programme without Dr0: Dr from e0 between the data's e_min 0.677 and e_max 1.054
+  MeasuredTest t = data.at("TMD21");
+  t.relative_density = NAN;
+  CHECK(lab.relative_density(t) == Approx((1.054 - 0.7328) / (1.054 - 0.677)));
+  CHECK(lab.initial_state_value(t) == Approx((1.054 - 0.7328) / (1.054 - 0.677)));
+  // the same Dr onto a model value between its loosest and densest (a compaction friction)
+  CalibrationDef by_friction = def;
+  by_friction.initial_state.model_at_loosest = 0.5;
+  by_friction.initial_state.model_at_densest = 0.0;
+  const calibration::Laboratory lf(by_friction, data, scratch("calibrate", "dr_mapping_f"), CalibrateOptions{});
+  CHECK(lf.initial_state_value(data.at("TMD21")) == Approx(0.5 * (1 - 0.852)));
+}
+
 TEST_CASE("a data set converted by a user, Toyoura sand, reads unchanged: stresses from R, sign and units as declared", "[calibrate][example]") {
   // examples/calibration/toyoura/: the three digitised Toyoura tests of ../shared/data,
   // converted by its convert.py into the documented format (sigma_v = R sigma_r), with a
