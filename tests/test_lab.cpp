@@ -40,6 +40,23 @@ CliResult granlab_run(const Json& campaign, const fs::path& out, const std::stri
   return granlab_cli({"run", "-q", file.string(), "-o", out.string()}, out.parent_path());
 }
 
+// 216 four-sphere clumps (their packing density depends on the compaction friction more
+// than spheres') prepared at 100 kPa by `p`, its trials compacted at I = 1e-2
+PrepareDef clump_prepare() {
+  PrepareDef p;
+  p.stress = 1e5;
+  p.tolerance = 0.004;
+  p.rate.inertial_number = 1e-2;
+  return p;
+}
+
+RunDef clumps_prepared(const PrepareDef& p) {
+  RunDef r = small_run_def();
+  r.specimen.templates = {{"ball", test::tetra4()}};
+  r.stages = {p};
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("a loose specimen of side ratios 2 : 1 : 1 is a prism of that shape, every site inside", "[lab]") {
@@ -237,15 +254,9 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
 }
 
 TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or says what it can reach", "[lab]") {
-  // four-sphere clumps: their packing density depends on friction more than spheres'
-  RunDef unreachable = small_run_def();
-  unreachable.specimen.templates = {{"ball", test::tetra4()}};
-  PrepareDef prepare;
+  PrepareDef prepare = clump_prepare();
   prepare.void_ratio = 0.3;
-  prepare.stress = 1e5;
-  prepare.tolerance = 0.004;
-  prepare.rate.inertial_number = 1e-2;
-  unreachable.stages = {prepare};
+  const RunDef unreachable = clumps_prepared(prepare);
   // far denser than 216 spheres in a box can be: the message says what the range gives
   Specimen sp0 = build_specimen(unreachable);
   std::string msg;
@@ -266,8 +277,7 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
   const double target = 0.5 * (e_lo + e_hi), tolerance = 0.25 * (e_hi - e_lo);
   prepare.void_ratio = target;
   prepare.tolerance = tolerance;
-  RunDef def = unreachable;
-  def.stages = {prepare};
+  RunDef def = clumps_prepared(prepare);
   Specimen sp = build_specimen(def);
   const RunSummary s = run_stages(def, sp, {});
   INFO("range " << e_lo << ".." << e_hi << ", target " << target << ": e reached " << s.prepared_void_ratio
@@ -294,17 +304,12 @@ TEST_CASE("prepare reaches a requested e0 at p0 by the compaction friction, or s
 }
 
 TEST_CASE("prepare reaches a relative density between the specimen's own densest and loosest packings", "[lab]") {
-  // the clumps of the test above; Dr = 1 is the frictionless trial itself, Dr = 0.5 the
+  // Dr = 1 is the frictionless trial itself, Dr = 0.5 the
   // middle of the range its two end trials measure (friction 0 and 0.5)
-  RunDef def = small_run_def();
-  def.specimen.templates = {{"ball", test::tetra4()}};
-  PrepareDef prepare;
+  PrepareDef prepare = clump_prepare();
   prepare.relative_density = 1.0;
-  prepare.stress = 1e5;
-  prepare.tolerance = 0.004;
   prepare.friction = std::pair{0.0, 0.5};
-  prepare.rate.inertial_number = 1e-2;
-  def.stages = {prepare};
+  RunDef def = clumps_prepared(prepare);
   Specimen sp1 = build_specimen(def);
   const RunSummary densest = run_stages(def, sp1, {});
   const double e_d = densest.prepared_e_densest, e_l = densest.prepared_e_loosest;
