@@ -585,13 +585,28 @@ TEST_CASE("true triaxial data: each test's b read from its sigma_2 and set in it
 
 TEST_CASE("a test's relative density reaches its run: the programme's Dr0, else from e0 and the data's e range", "[calibrate][example]") {
   // examples/calibration/karlsruhe_dr.json maps each test's Dr0 onto its model's prepare
-  // stage, the specimen's own densest (Dr = 1) and loosest (Dr = 0) trials
+  // stage, the specimen's own densest (Dr = 1) and loosest (Dr = 0) trials; here on two of
+  // its tests' programme rows (TMD21, TMD11) with curves of a few points, so that the case
+  // needs no file outside the repository
   const fs::path dir = fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration";
-  const CalibrationDef def = read_calibration((dir / "karlsruhe_dr.json").string());
+  const fs::path d = scratch("calibrate", "dr_mapping");
+  std::ofstream(d / "programme.csv") << "test_id,sigma_r0_kPa,e0,Dr0_pct\nTMD21,48.9,0.7328,85.2\nTMD11,50.9,0.8401,56.7\n";
+  std::ofstream curves(d / "curves.csv");
+  curves << "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\n";
+  for (const char* id : {"TMD21", "TMD11"})
+    for (int k = 0; k <= 10; ++k) curves << id << ',' << k << ',' << -0.3 * k << ",50," << 50 + 100 * std::sqrt(k) << '\n';
+  curves.close();
+  Json cfg = read_json_file((dir / "karlsruhe_dr.json").string());
+  cfg["measured"]["curves"] = "curves.csv";
+  cfg["measured"]["programme"] = "programme.csv";
+  cfg["measured"]["tests"] = {{"TMD21", "train"}, {"TMD11", "validate"}};
+  cfg["model"]["campaign_file"] = (dir / "karlsruhe_dr_model.json").string();
+  std::ofstream(d / "c.json") << cfg.dump(1);
+  const CalibrationDef def = read_calibration((d / "c.json").string());
   CHECK(def.initial_state.pointer == "/stages/0/relative_density");
   const auto data = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
-  const calibration::Laboratory lab(def, data, scratch("calibrate", "dr_mapping"), CalibrateOptions{});
-  // TMD21: Dr0 85.2 %, TMD11: 56.7 % (the programme's column, not its e0 0.7328 / 0.8401)
+  const calibration::Laboratory lab(def, data, d / "out", CalibrateOptions{});
+  // the programme's Dr0 (85.2 %, 56.7 %), not the one its e0 (0.7328, 0.8401) would give
   CHECK(lab.test_config({}, "TMD21", 5)["stages"][0]["relative_density"] == Approx(0.852));
   CHECK(lab.test_config({}, "TMD11", 5)["stages"][0]["relative_density"] == Approx(0.567));
   CHECK(read_run(lab.test_config({}, "TMD21", 5)).stages.size() == 3);  // a run granlab reads
@@ -604,7 +619,7 @@ TEST_CASE("a test's relative density reaches its run: the programme's Dr0, else 
   CalibrationDef by_friction = def;
   by_friction.initial_state.model_at_loosest = 0.5;
   by_friction.initial_state.model_at_densest = 0.0;
-  const calibration::Laboratory lf(by_friction, data, scratch("calibrate", "dr_mapping_f"), CalibrateOptions{});
+  const calibration::Laboratory lf(by_friction, data, d / "out_f", CalibrateOptions{});
   CHECK(lf.initial_state_value(data.at("TMD21")) == Approx(0.5 * (1 - 0.852)));
 }
 
