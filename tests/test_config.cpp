@@ -93,6 +93,13 @@ TEST_CASE("a run config that leaves keys out reads as the structs' defaults", "[
   by_dr["stages"][0].erase("relative_density");
   CHECK(error_of([&] { read_run(by_dr); }).find("/stages/0: expected a target") == 0);
   CHECK_FALSE(std::get<PrepareDef>(read.stages[0]).relative_density.has_value());
+  // its search: bisection unless told; false position read; anything else refused by path
+  CHECK(std::get<PrepareDef>(read.stages[0]).search == PrepareSearch::bisection);
+  Json search = minimal_run();
+  search["stages"][0]["search"] = "false_position";
+  CHECK(std::get<PrepareDef>(read_run(search).stages[0]).search == PrepareSearch::false_position);
+  search["stages"][0]["search"] = "secant";
+  CHECK(error_of([&] { read_run(search); }).find("/stages/0/search:") == 0);
   // when a compaction ends, in the compaction stage and in the prepare stage's trials:
   // by the mean wall stress unless told; every_axis read; anything else refused by path
   Json until = minimal_run();
