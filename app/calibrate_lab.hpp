@@ -80,6 +80,9 @@ class Laboratory {
     copt_.threads = opt.threads;
     copt_.jobs = opt.jobs;
     copt_.log_runs = false;
+    // the calibration's process runs campaign after campaign: a one-run batch in this
+    // process would leave it OpenMP threads, and a later batch's forked runs could hang
+    copt_.always_fork = true;
     // each test's specimen is prepared once, for every evaluation whose model changes only
     // its shear stage (a fitted shear-stage friction): DIR/runs/.prepared; kept only when
     // every declared parameter lies in the shear stage, since a kept specimen costs disk

@@ -317,6 +317,7 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
   const int cores = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   const int jobs = std::max(1, std::min<int>(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size())));
   const bool single = jobs == 1;
+  const bool in_process = single && !opt.always_fork;
 
   // Runs in processes share the cores: the number of runs in progress lives in shared
   // memory, and each run sets its OpenMP threads to cores / runs in progress at every
@@ -392,11 +393,11 @@ int run_campaign(const std::vector<CampaignRun>& runs, const Json& campaign, con
     }
   };
 
-  int status = run_pool(preparations, std::min<int>(jobs, std::max<int>(1, preparations.size())), single, active);
+  int status = run_pool(preparations, std::min<int>(jobs, std::max<int>(1, preparations.size())), in_process, active);
   if (status < kInterruptedStatus) {
     std::vector<std::function<int()>> tasks;
     for (const CampaignRun* r : todo) tasks.push_back([&, r] { return run_one(*r, single ? cores : std::max(1, cores / jobs)); });
-    status = std::max(status, run_pool(tasks, jobs, single, active));
+    status = std::max(status, run_pool(tasks, jobs, in_process, active));
   }
   munmap(shared, sizeof(std::atomic<int>));
   return status;

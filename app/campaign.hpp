@@ -48,6 +48,10 @@ struct CampaignOptions {
   // array's tasks write one campaign folder side by side; its own preparation, or the
   // shared one when DIR/.prepared/ holds it
   long task = -1;
+  // every run in a process of its own, a run alone too: for a caller that runs many
+  // campaigns in one process (a calibration's evaluations), which must never run OpenMP
+  // threads itself, since a process forked after its parent ran them can hang in them
+  bool always_fork = false;
 };
 
 // The status of a campaign or run stopped by SIGTERM or SIGINT, its runs' checkpoints kept.
