@@ -40,7 +40,7 @@ void write_curve(const fs::path& file, const TriaxialCurve& c, StressRatio ratio
 }
 
 void plot_test(const fs::path& plots, const std::string& name, const CalibrationCurveSet& s, StressRatio ratio,
-               double max_strain) {
+               double max_strain, const std::string& after) {
   const std::string stem = stem_of(name);
   write_curve(plots / (stem + "_measured.dat"), s.measured, ratio, max_strain);
   write_curve(plots / (stem + "_before.dat"), s.before, ratio, max_strain);
@@ -52,31 +52,21 @@ void plot_test(const fs::path& plots, const std::string& name, const Calibration
      << "set grid\nset key bottom right\nset xlabel 'eps_a (%)'\nset ylabel " << gnuplot_quoted(rl) << "\n"
      << "plot " << gnuplot_quoted(stem + "_measured.dat") << " using 1:2 with points pt 7 ps 0.6 lc rgb '#000000' title 'measured', "
      << gnuplot_quoted(stem + "_before.dat") << " using 1:2 with lines lw 2 lc rgb '#d95f02' title 'declared model', "
-     << gnuplot_quoted(stem + "_after.dat") << " using 1:2 with lines lw 2 lc rgb '#1b9e77' title 'with the traced effect'\n"
+     << gnuplot_quoted(stem + "_after.dat") << " using 1:2 with lines lw 2 lc rgb '#1b9e77' title " << gnuplot_quoted(after) << "\n"
      << "set ylabel 'eps_v (%), dilation positive'\nset key top left\n"
      << "plot " << gnuplot_quoted(stem + "_measured.dat") << " using 1:3 with points pt 7 ps 0.6 lc rgb '#000000' title 'measured', "
      << gnuplot_quoted(stem + "_before.dat") << " using 1:3 with lines lw 2 lc rgb '#d95f02' title 'declared model', "
-     << gnuplot_quoted(stem + "_after.dat") << " using 1:3 with lines lw 2 lc rgb '#1b9e77' title 'with the traced effect'\n"
+     << gnuplot_quoted(stem + "_after.dat") << " using 1:3 with lines lw 2 lc rgb '#1b9e77' title " << gnuplot_quoted(after) << "\n"
      << "unset multiplot\n";
   gp.close();
   if (!run_gnuplot(plots, stem + ".gp")) std::fprintf(stderr, "granlab calibrate: gnuplot failed on %s.gp\n", stem.c_str());
 }
 
-}  // namespace
-
-void write_calibration_report(const fs::path& dir, const Json& r, const CalibrationCurves& curves, StressRatio ratio,
-                              double max_strain, bool plots) {
-  const fs::path pd = dir / "plots";
-  fs::create_directories(pd);
-  std::ofstream h(dir / "report.html.tmp");
-  h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granlab calibration</title>\n<style>body{font-family:"
-       "sans-serif;margin:2em} table{border-collapse:collapse;margin:1em 0} td,th{border:1px solid #999;padding:3px 8px;"
-       "text-align:right} img{max-width:100%}</style></head><body>\n<h1>granlab calibration</h1>\n";
-  h << "<p>" << html_escaped(r.value("calibration_file", "")) << "</p>\n";
-  const Json& t = r["trace"];
-  h << "<h2>Verdict: " << html_escaped(t.value("verdict", "?")) << "</h2>\n<p>Residual in noise units: mean r^2 "
+// A round's trace: the verdict, the ranking, the refits and what stays beyond the noise.
+void write_trace(std::ostream& h, const Json& t, const std::string& title) {
+  h << "<h2>" << title << html_escaped(t.value("verdict", "?")) << "</h2>\n<p>Residual in noise units: mean r^2 "
     << num(t["chi2_mean"], "%.2f") << ", max |r| " << num(t["max_abs"], "%.2f") << " ("
-    << (t.value("beyond_noise", false) ? "beyond" : "within") << " the seed-to-seed noise); a refit of the declared "
+    << (t.value("beyond_noise", false) ? "beyond" : "within") << " the seed-to-seed noise); a refit of the fitted "
     << "parameters could take " << num(t["declared_explained"], "%.2f") << " of it.</p>\n";
   h << "<table><tr><th>effect</th><th>explained</th><th>uncertainty</th><th>chi2 reduction</th><th>significant</th></tr>\n";
   for (const Json& s : t["ranking"])
@@ -95,7 +85,7 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     for (const Json& x : t["refits"]) h << html_escaped(x.value("effect", "")) << " " << num(x["train_error"], "%.4f") << "; ";
     if (t.value("refit_lowered_error", true) && t.contains("refit_choice") && t["refit_choice"].is_object()) {
       const Json& c = t["refit_choice"];
-      h << "each refit that lowered the declared fit's train error was run on " << c["seeds"].size()
+      h << "each refit that lowered the fitted model's train error was run on " << c["seeds"].size()
         << " packing seeds; " << html_escaped(c.value("rule", ""));
       const Json& margin = c["margin_to_projection_top"];
       if (!margin.is_number() || margin.get<double>() != 0.0)
@@ -111,16 +101,50 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
       }
       h << "</p>\n";
     } else if (t.value("refit_lowered_error", true))
-      h << "the one that lowered the declared fit's train error: " << html_escaped(t.value("verdict", "?"))
+      h << "the one that lowered the fitted model's train error: " << html_escaped(t.value("verdict", "?"))
         << " (the projection's top: " << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
     else
-      h << "none lowered the declared fit's train error, so no effect is named (the projection's top: "
+      h << "none lowered the fitted model's train error, so no effect is named (the projection's top: "
         << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
   }
+  const Json& g = t.value("gain_over_seeds", Json(nullptr));
+  if (g.is_object() && !g.value("beyond_noise", true))
+    h << "<p>The refit lowered the train error, but not beyond the seeds' scatter: on " << g["seeds"].size()
+      << " packing seeds its mean gain is " << num(g["margin"], "%.4f") << ", its standard error " << num(g["margin_noise"], "%.4f")
+      << " (twice that is needed), so no effect is named.</p>\n";
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
     for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";
     h << "</p>\n";
+  }
+}
+
+}  // namespace
+
+void write_calibration_report(const fs::path& dir, const Json& r, const CalibrationCurves& curves, StressRatio ratio,
+                              double max_strain, bool plots) {
+  const fs::path pd = dir / "plots";
+  fs::create_directories(pd);
+  std::ofstream h(dir / "report.html.tmp");
+  h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granlab calibration</title>\n<style>body{font-family:"
+       "sans-serif;margin:2em} table{border-collapse:collapse;margin:1em 0} td,th{border:1px solid #999;padding:3px 8px;"
+       "text-align:right} img{max-width:100%}</style></head><body>\n<h1>granlab calibration</h1>\n";
+  h << "<p>" << html_escaped(r.value("calibration_file", "")) << "</p>\n";
+  const Json& rounds = r.value("rounds", Json::array());
+  write_trace(h, r["trace"], rounds.size() > 1 ? "Round 1, the declared model: " : "Verdict: ");
+  for (size_t k = 1; k < rounds.size(); ++k) {
+    std::string with;
+    for (const Json& e : rounds[k]["with"]) with += (with.empty() ? "" : " and ") + html_escaped(e.get<std::string>());
+    write_trace(h, rounds[k]["trace"], "Round " + std::to_string(k + 1) + ", the model with " + with + ": ");
+  }
+  if (rounds.size() > 1) {
+    h << "<p>The rounds ended: " << html_escaped(r.value("stopped", "")) << ".</p>\n<table><tr><th>round</th><th>verdict</th>"
+         "<th>train error before</th><th>after</th><th>validate error before</th><th>after</th></tr>\n";
+    for (const Json& x : rounds)
+      h << "<tr><td>" << x["round"].get<int>() << "</td><td>" << html_escaped(x.value("verdict", "")) << "</td><td>"
+        << num(x["train_error"]["before"]) << "</td><td>" << num(x["train_error"]["after"]) << "</td><td>"
+        << num(x["validate_error"]["before"]) << "</td><td>" << num(x["validate_error"]["after"]) << "</td></tr>\n";
+    h << "</table>\n";
   }
   h << "<h2>Stress-ratio RMS error (normalised by the measured range)</h2>\n<table><tr><th></th><th>before</th><th>after</th></tr>\n";
   for (const char* set : {"train", "validate"})
@@ -131,7 +155,10 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td></tr>\n";
   h << "</table>\n";
   if (r["after"].is_object()) {
-    h << "<table><tr><th>with " << html_escaped(r["after"].value("effect", "")) << "</th><th>value</th></tr>\n";
+    std::string with;
+    for (const Json& e : r.value("verdicts", Json::array({r["after"].value("effect", "")})))
+      with += (with.empty() ? "" : " and ") + html_escaped(e.get<std::string>());
+    h << "<table><tr><th>with " << with << "</th><th>value</th></tr>\n";
     for (const auto& [k, v] : r["after"]["parameters"].items())
       h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td></tr>\n";
     h << "</table>\n";
@@ -147,7 +174,9 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   }
   h << "</table>\n<p>In brackets: in units of the seed-to-seed noise.</p>\n<h2>Curves</h2>\n";
   for (const auto& [name, s] : curves) {
-    if (plots) plot_test(pd, name, s, ratio, max_strain);
+    if (plots)
+      plot_test(pd, name, s, ratio, max_strain,
+                r.value("verdicts", Json::array()).size() > 1 ? "with the traced effects" : "with the traced effect");
     const std::string stem = stem_of(name);
     h << "<h3>" << html_escaped(name) << (s.train ? " (train)" : " (validate)") << "</h3>\n<img src=\"plots/" << stem
       << ".png\" alt=\"" << html_escaped(name) << "\">\n";

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 
 namespace granlab {
 
@@ -63,6 +64,420 @@ double noise_floor(int feature) {
   }
 }
 
+// The model a round of the trace starts from: the declared one fitted (round 1), or the
+// one with the effects named so far switched on and every parameter refitted.
+struct FittedModel {
+  Settings fixed;                    // the named effects' "set", in the order they were named
+  std::vector<FitParameter> params;  // the declared parameters, then the named effects'
+  std::vector<double> x;             // their fitted values
+  Evaluation train;                  // on the train tests and fit seeds: fixed, then params at x
+  std::vector<const EffectDef*> named;
+};
+
+// One round: a fitted model's residual, traced, and the traced effect added and refitted.
+struct Round {
+  Json json;                         // features, noise, trends, parameters, trace
+  std::string verdict;               // an effect's name, "none" or "unexplained"
+  std::optional<FittedModel> after;  // the model with the named effect, refitted
+  Json after_json = nullptr;         // that refit: effect, parameters, evaluations, stop, settings
+};
+
+std::string joined(const std::vector<const EffectDef*>& effects, const char* sep) {
+  std::string s;
+  for (const EffectDef* e : effects) s += (s.empty() ? "" : sep) + e->name;
+  return s;
+}
+
+// Traces a fitted model's residual to the candidates (steps 2-4 of calibrate_tool.hpp).
+class Tracer {
+ public:
+  Tracer(const CalibrationDef& def, const std::map<std::string, MeasuredTest>& data, Laboratory& lab, Loop& loop,
+         std::vector<FitParameter> declared)
+      : def_(def), data_(data), lab_(lab), loop_(loop), declared_(std::move(declared)) {
+    seeds_ = def.fit_seeds;
+    seeds_.insert(seeds_.end(), def.noise_seeds.begin(), def.noise_seeds.end());
+  }
+
+  const std::vector<long>& seeds() const { return seeds_; }
+
+  Round trace(const FittedModel& m, const std::vector<const EffectDef*>& effects);
+
+ private:
+  // a test's features are read up to the same strain on both sides: the compared range,
+  // or the measured curve's last strain when it ends before
+  double compared_strain(const std::string& t) const {
+    return std::min(def_.max_axial_strain, data_.at(t).curve.eps_a.back());
+  }
+  // the mean features of the fit seeds' runs, per train test
+  std::vector<std::vector<double>> features_at(const Evaluation& a) const {
+    std::vector<std::vector<double>> v;
+    for (const std::string& t : def_.train)
+      v.push_back(mean_features(a.runs.at(t), def_.fit_seeds.size(), data_.at(t).curve, compared_strain(t)));
+    return v;
+  }
+
+  const CalibrationDef& def_;
+  const std::map<std::string, MeasuredTest>& data_;
+  Laboratory& lab_;
+  Loop& loop_;
+  std::vector<FitParameter> declared_;
+  std::vector<long> seeds_;  // the fit seeds, then the noise seeds
+};
+
+Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& effects) {
+  const Settings& fitted = m.train.settings;
+  const size_t first = m.fixed.size();  // where the fitted parameters start in `fitted`
+  Round out;
+
+  // 2. the residual in features, against the noise of the fitted model over seeds
+  std::fprintf(stderr, "granlab calibrate: the fitted model on %zu packing seeds (the noise)\n", seeds_.size());
+  const Evaluation noisy = loop_.evaluate(fitted, def_.train, seeds_);
+  const size_t nt = def_.train.size();
+  const int nf = kFeatureCount;
+  std::vector<std::vector<double>> meas(nt), model(nt);
+  std::vector<double> var(nf, 0.0);
+  std::vector<int> var_n(nf, 0);
+  for (size_t i = 0; i < nt; ++i) {
+    const std::string& t = def_.train[i];
+    meas[i] = feature_vector(curve_features(data_.at(t).curve, compared_strain(t)));
+    std::vector<std::vector<double>> per_seed;
+    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, data_.at(t).curve, compared_strain(t)));
+    model[i].assign(nf, 0.0);
+    for (int f = 0; f < nf; ++f) {
+      double s = 0, s2 = 0;
+      int n = 0;
+      for (const auto& v : per_seed)
+        if (std::isfinite(v[f])) s += v[f], s2 += v[f] * v[f], ++n;
+      model[i][f] = n ? s / n : NAN;
+      // (at least 0: seeds that agree to the last bit, a peak at the same measured strain,
+      // would round it below)
+      if (n >= 2) var[f] += std::max(0.0, (s2 - s * s / n) / (n - 1)), ++var_n[f];
+    }
+  }
+  std::vector<double> sigma(nf);  // the seed-to-seed standard deviation of each feature
+  for (int f = 0; f < nf; ++f)
+    sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f));
+  // measured minus the model's mean over S seeds: the noise of one realisation (the
+  // specimen tested) plus that of the mean
+  const double spread = std::sqrt(1 + 1.0 / static_cast<double>(seeds_.size()));
+  Eigen::VectorXd r(static_cast<Eigen::Index>(nt * nf));
+  Json features = Json::object();
+  for (size_t i = 0; i < nt; ++i) {
+    Json jt = Json::object();
+    for (int f = 0; f < nf; ++f) {
+      const double d = meas[i][f] - model[i][f];
+      r[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
+      jt[feature_names()[f]] = {{"measured", meas[i][f]}, {"model", model[i][f]}, {"residual", d},
+                                {"in_noise_units", r[static_cast<Eigen::Index>(i * nf + f)]}};
+    }
+    features[def_.train[i]] = jt;
+  }
+  Json noise = Json::object();
+  for (int f = 0; f < nf; ++f) noise[feature_names()[f]] = sigma[f];
+  // trends of the residual over the tests: per ln(sigma3) and per e0
+  std::vector<double> lns3, e0s;
+  for (const std::string& t : def_.train) lns3.push_back(std::log(data_.at(t).sigma3_0)), e0s.push_back(data_.at(t).e0);
+  Json trends = Json::object();
+  for (int f = 0; f < nf; ++f) {
+    std::vector<double> res(nt);
+    for (size_t i = 0; i < nt; ++i) res[i] = meas[i][f] - model[i][f];
+    const double a = slope(lns3, res), b = slope(e0s, res);
+    trends[feature_names()[f]] = {{"per_ln_sigma3", std::isfinite(a) ? Json(a) : Json(nullptr)},
+                                  {"per_e0", std::isfinite(b) ? Json(b) : Json(nullptr)}};
+  }
+
+  // 3. trace: sensitivities on the fit seeds (their mean features), in the residual's units
+  const std::vector<std::vector<double>> base_f = features_at(noisy);
+  auto column = [&](const Evaluation& a, const std::vector<std::vector<double>>& from) {
+    const std::vector<std::vector<double>> fa = features_at(a);
+    Eigen::VectorXd c(r.size());
+    for (size_t i = 0; i < nt; ++i)
+      for (int f = 0; f < nf; ++f) {
+        const double d = fa[i][f] - from[i][f];
+        c[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
+      }
+    return c;
+  };
+  // a candidate's model: the named effects, its own switch, the fitted parameters, then its
+  // own parameters at their start
+  auto switched_on = [&](const EffectDef& e) {
+    Settings on = m.fixed;
+    for (auto it = e.set.begin(); it != e.set.end(); ++it) on.emplace_back(it.key(), it.value());
+    on.insert(on.end(), fitted.begin() + static_cast<std::ptrdiff_t>(first), fitted.end());
+    for (const PointerParameter& p : e.parameters) on.emplace_back(p.pointer, p.start);
+    return on;
+  };
+  std::vector<const EffectDef*> traced;  // the candidates probed
+  Json left_out = Json::array();
+  // each candidate was checked alone against the declared model; with effects named
+  // before it, the combination may not be a valid run (a "set" that replaces what an
+  // earlier effect changed): why not, or empty
+  auto invalid_with_named = [&](const EffectDef& e) -> std::string {
+    if (m.named.empty()) return {};
+    Settings probe = switched_on(e);
+    for (size_t k = 0; k < e.parameters.size(); ++k) probe[probe.size() - e.parameters.size() + k].second = e.parameters[k].probe;
+    try {
+      read_run(lab_.test_config(probe, def_.train.front(), def_.fit_seeds.front()));
+    } catch (const ConfigError& err) {
+      return err.what();
+    }
+    return {};
+  };
+  for (const EffectDef* e : effects) {
+    const std::string why = invalid_with_named(*e);
+    if (why.empty()) {
+      traced.push_back(e);
+      continue;
+    }
+    std::fprintf(stderr, "granlab calibrate: %s left out: with %s the model is not a valid run (%s)\n", e->name.c_str(),
+                 joined(m.named, " and ").c_str(), why.c_str());
+    left_out.push_back({{"effect", e->name}, {"why", why}});
+  }
+  std::fprintf(stderr, "granlab calibrate: sensitivities of the fitted parameters and of %zu candidate effect(s)\n",
+               traced.size());
+  const std::vector<FitParameter>& params = m.params;
+  Eigen::MatrixXd dcols(r.size(), static_cast<Eigen::Index>(params.size()));
+  std::vector<double> dsteps(params.size());
+  for (size_t k = 0; k < params.size(); ++k) {
+    Settings s = fitted;
+    const double x = s[first + k].second.get<double>(), range = params[k].hi - params[k].lo;
+    dsteps[k] = x + 0.1 * range <= params[k].hi ? 0.1 * range : -0.1 * range;
+    s[first + k].second = x + dsteps[k];
+    dcols.col(static_cast<Eigen::Index>(k)) = column(loop_.evaluate(s, def_.train, def_.fit_seeds), base_f);
+  }
+  std::vector<TraceCandidate> candidates;
+  Json probes = Json::object();
+  for (const EffectDef* e : traced) {
+    const Settings on = switched_on(*e);
+    const Evaluation switched = loop_.evaluate(on, def_.train, def_.fit_seeds);
+    TraceCandidate c;
+    c.name = e->name;
+    std::vector<Eigen::VectorXd> cols;
+    Json jp = Json::array();
+    if (!e->set.empty()) {
+      cols.push_back(column(switched, base_f));
+      jp.push_back({{"what", "switched on"}, {"settings", settings_json(on)}});
+    }
+    const auto switched_f = features_at(switched);
+    for (size_t k = 0; k < e->parameters.size(); ++k) {
+      Settings s = on;
+      s[s.size() - e->parameters.size() + k].second = e->parameters[k].probe;
+      cols.push_back(column(loop_.evaluate(s, def_.train, def_.fit_seeds), switched_f));
+      jp.push_back({{"what", e->parameters[k].pointer + " from " + Loop::fmt(e->parameters[k].start) + " to " +
+                                 Loop::fmt(e->parameters[k].probe)},
+                    {"settings", settings_json(s)}});
+    }
+    c.columns.resize(r.size(), static_cast<Eigen::Index>(cols.size()));
+    for (size_t k = 0; k < cols.size(); ++k) c.columns.col(static_cast<Eigen::Index>(k)) = cols[k];
+    probes[e->name] = jp;
+    candidates.push_back(std::move(c));
+  }
+  // a refit keeps each fitted parameter inside its bounds: weight w moves it by w step
+  WeightBounds wb;
+  for (size_t k = 0; k < params.size(); ++k) {
+    const double x = fitted[first + k].second.get<double>();
+    const double a = (params[k].lo - x) / dsteps[k], b = (params[k].hi - x) / dsteps[k];
+    wb.emplace_back(std::min(a, b), std::max(a, b));
+  }
+  const TraceResult tr = trace_residual(r, dcols, wb, candidates);
+  Json ranking = Json::array();
+  for (const TraceScore& s : tr.ranking)
+    ranking.push_back({{"effect", s.name}, {"explained", s.explained}, {"uncertainty", s.uncertainty},
+                       {"chi2_reduction", s.reduction}, {"significant", s.significant}});
+  // candidates the data cannot tell from the top one: explained within twice the
+  // combined uncertainty of the difference
+  Json alike = Json::array();
+  for (size_t k = 1; k < tr.ranking.size(); ++k) {
+    const TraceScore &a = tr.ranking.front(), &b = tr.ranking[k];
+    if (a.explained - b.explained <= 2 * std::hypot(a.uncertainty, b.uncertainty)) alike.push_back(b.name);
+  }
+  Json remaining = Json::array();
+  for (Eigen::Index i = 0; i < r.size(); ++i)
+    if (std::abs(r[i]) > 3) remaining.push_back(def_.train[static_cast<size_t>(i) / nf] + ": " + feature_names()[i % nf]);
+
+  // uncertainty of the fitted parameters: (J^T J)^-1 in noise units, per unit parameter
+  Json params_json = Json::object();
+  {
+    const Eigen::MatrixXd jtj = dcols.transpose() * dcols;
+    const Eigen::MatrixXd cov = jtj.completeOrthogonalDecomposition().pseudoInverse();
+    for (size_t k = 0; k < params.size(); ++k)
+      params_json[params[k].name] = {
+          {"value", m.x[k]},
+          {"uncertainty", std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k])}};
+  }
+
+  // 4. the traced effect added and the model refitted. The projection is linear, from
+  // one probe per parameter: candidates it does not tell from the top one (alike: the
+  // difference of their explained fractions within its noise, whether or not a candidate
+  // clears the significance bar alone) are refitted as well, and the refits' errors
+  // decide between them (the validate tests never choose).
+  struct Refit {
+    const EffectDef* effect = nullptr;
+    FittedModel model;
+    Json json;
+  };
+  auto refit = [&](const EffectDef& chosen) {
+    Refit x;
+    x.effect = &chosen;
+    x.model.fixed = m.fixed;
+    for (auto it = chosen.set.begin(); it != chosen.set.end(); ++it) x.model.fixed.emplace_back(it.key(), it.value());
+    // the declared parameters start again from the config's start: their fitted values
+    // compensated for the missing effect, and would hold the refit there; an effect named
+    // in an earlier round starts from its fitted value, the size its own round found
+    std::vector<FitParameter>& ps = x.model.params;
+    for (size_t k = 0; k < params.size(); ++k) {
+      ps.push_back(k < declared_.size() ? declared_[k] : params[k]);
+      if (k >= declared_.size()) ps.back().start = std::clamp(m.x[k], params[k].lo, params[k].hi);
+    }
+    const TraceScore* score = nullptr;
+    for (const TraceScore& s : tr.ranking)
+      if (s.name == chosen.name) score = &s;
+    const Eigen::Index offset = chosen.set.empty() ? 0 : 1;
+    for (size_t k = 0; k < chosen.parameters.size(); ++k) {
+      const PointerParameter& p = chosen.parameters[k];
+      // where the projection points: start + weight (probe - start), inside the bounds (on
+      // a log scale: start (probe / start)^weight)
+      const double w = score->coefficients[offset + static_cast<Eigen::Index>(k)];
+      const double to = p.log && p.start > 0 && p.probe > 0 ? p.start * std::pow(p.probe / p.start, w) : p.start + w * (p.probe - p.start);
+      ps.push_back({p.pointer, p.lo, p.hi, std::clamp(to, p.lo, p.hi), p.log});
+    }
+    x.model.named = m.named;
+    x.model.named.push_back(&chosen);
+    FitOptions o = def_.fit;
+    o.max_evaluations = def_.effect_max_evaluations;
+    FitResult fa;
+    x.model.train = loop_.fit("fit with " + joined(x.model.named, " + "), x.model.fixed, ps, o, &fa);
+    x.model.x = fa.x;
+    Json values = Json::object();
+    for (size_t k = 0; k < ps.size(); ++k) values[ps[k].name] = fa.x[k];
+    x.json = {{"effect", chosen.name}, {"parameters", values}, {"evaluations", fa.evaluations}, {"stop", fa.stop},
+                {"settings", settings_json(x.model.train.settings)}};
+    return x;
+  };
+  auto effect_named = [&](const std::string& name) -> const EffectDef* {
+    for (const EffectDef* e : traced)
+      if (e->name == name) return e;
+    return nullptr;
+  };
+  std::vector<Refit> refits;
+  if (const EffectDef* top = effect_named(tr.verdict)) {
+    refits.push_back(refit(*top));
+    if (def_.refit_alike)
+      for (const Json& name : alike) refits.push_back(refit(*effect_named(name.get<std::string>())));
+  }
+  // An effect is named only if its refit lowers the fitted model's train error: a refit
+  // that ends where that model is (its parameters back at their off values, the same
+  // error) says the effect is not needed, and the residual stays unexplained. Between
+  // several that do, each refit's point is run on the noise seeds as well, and the lowest
+  // mean error over the seeds replaces the projection's top only where it is beyond the
+  // seeds' scatter of the difference (choose_refit); otherwise the projection's top stands.
+  auto train_error = [](const Refit& x) { return std::isfinite(x.model.train.overall) ? x.model.train.overall : INFINITY; };
+  // in the ranking's order: its first stands for the projection's top (the top itself
+  // unless its refit did not lower the error)
+  std::vector<size_t> lowering;
+  for (size_t k = 0; k < refits.size(); ++k)
+    if (train_error(refits[k]) < m.train.overall) lowering.push_back(k);
+  const bool lowered = !lowering.empty();
+  size_t best = 0;
+  for (size_t k = 1; k < refits.size(); ++k)
+    if (train_error(refits[k]) < train_error(refits[best])) best = k;
+  std::map<size_t, std::vector<double>> over_seeds;
+  Json choice_json = nullptr;
+  if (lowering.size() == 1) best = lowering.front();
+  if (lowering.size() > 1) {
+    std::fprintf(stderr, "granlab calibrate: %zu refits lower the train error; their points on %zu packing seeds\n",
+                 lowering.size(), seeds_.size());
+    std::vector<std::vector<double>> errs;
+    for (size_t k : lowering) {
+      errs.push_back(loop_.seed_errors(loop_.evaluate(refits[k].model.train.settings, def_.train, seeds_)));
+      over_seeds[k] = errs.back();
+    }
+    const RefitChoice ch = choose_refit(errs);
+    best = lowering[ch.chosen];
+    const bool by_noise = ch.chosen == 0 && ch.margin > 0;  // a lower mean error elsewhere, within its noise
+    const auto lowest = std::min_element(ch.mean_error.begin(), ch.mean_error.end()) - ch.mean_error.begin();
+    choice_json = {{"seeds", seeds_}, {"candidates", lowering.size()},
+                   {"lowest_mean_error", refits[lowering[static_cast<size_t>(lowest)]].effect->name},
+                   {"margin_to_projection_top", std::isfinite(ch.margin) ? Json(ch.margin) : Json(nullptr)},
+                   {"margin_noise", ch.margin_noise},
+                   {"rule", by_noise ? "the projection's top stands: the lower mean error is within twice its standard error over the seeds"
+                                     : ch.chosen == 0 ? "the projection's top has the lowest mean error over the seeds"
+                                                      : "the lowest mean error over the seeds, beyond twice its standard error"}};
+    Json alike_after = Json::array();
+    for (size_t k : ch.not_told_from) alike_after.push_back(refits[lowering[k]].effect->name);
+    choice_json["told_apart"] = alike_after.empty();
+    choice_json["not_told_from"] = alike_after;
+    std::fprintf(stderr, "granlab calibrate: %s (margin %.4f, its noise %.4f)\n", choice_json["rule"].get<std::string>().c_str(),
+                 ch.margin, ch.margin_noise);
+    if (!alike_after.empty())
+      std::fprintf(stderr, "granlab calibrate: %s is not told from %s by these data either: their refits' errors differ "
+                   "within the seeds' scatter (more packing seeds, a larger specimen or another path would tell)\n",
+                   refits[best].effect->name.c_str(), alike_after.dump().c_str());
+  }
+  const EffectDef* chosen = lowered ? refits[best].effect : nullptr;
+  // The refit named must lower the error beyond the seeds' scatter: with a parameter more,
+  // a refit on the fit seeds always does a little better. Its point and the fitted
+  // model's on the fit and noise seeds, the mean paired gain per seed beyond twice its
+  // standard error (with one seed: any gain); otherwise the effect is not named and the
+  // residual stays unexplained.
+  Json gain_json = nullptr;
+  if (chosen) {
+    const std::vector<double> from = loop_.seed_errors(noisy);
+    if (!over_seeds.count(best))
+      over_seeds[best] = loop_.seed_errors(loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_));
+    const auto [gain, gain_noise] = paired_margin(from, over_seeds[best]);
+    const bool beyond = gain > 2 * gain_noise && gain > 0;
+    auto finite = [](const std::vector<double>& v) {
+      Json j = Json::array();
+      for (double x : v) j.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
+      return j;
+    };
+    gain_json = {{"seeds", seeds_}, {"errors_before", finite(from)}, {"errors_after", finite(over_seeds[best])},
+                 {"margin", std::isfinite(gain) ? Json(gain) : Json(nullptr)}, {"margin_noise", gain_noise},
+                 {"beyond_noise", beyond}};
+    if (!beyond) {
+      std::fprintf(stderr, "granlab calibrate: the refit with %s lowers the train error (%.4f -> %.4f) but not beyond the "
+                   "seeds' scatter (its mean gain over %zu seeds %.4f, the standard error %.4f): not named\n",
+                   chosen->name.c_str(), m.train.overall, train_error(refits[best]), seeds_.size(), gain, gain_noise);
+      chosen = nullptr;
+    }
+  }
+  out.verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : "unexplained";
+  if (chosen) {
+    out.after = refits[best].model;
+    out.after_json = refits[best].json;
+  }
+  Json refits_json = Json::array();
+  for (size_t k = 0; k < refits.size(); ++k) {
+    const Refit& x = refits[k];
+    Json j = {{"effect", x.effect->name}, {"train_error", std::isfinite(x.model.train.overall) ? Json(x.model.train.overall) : Json(nullptr)},
+              {"parameters", x.json["parameters"]}, {"evaluations", x.json["evaluations"]}};
+    if (over_seeds.count(k)) {
+      Json e = Json::array();
+      for (double v : over_seeds[k]) e.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
+      j["seed_errors"] = e;
+    }
+    refits_json.push_back(j);
+  }
+  if (lowering.size() > 1)
+    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s is named\n",
+                 refits.size(), out.verdict.c_str());
+  if (!refits.empty() && !lowered)
+    std::fprintf(stderr, "granlab calibrate: no refit lowered the fitted model's train error (%.4f; the best refit, %s, %.4f): unexplained\n",
+                 m.train.overall, refits[best].effect->name.c_str(), train_error(refits[best]));
+
+  Json trace = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
+                {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", out.verdict},
+                {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
+                {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},
+                {"gain_over_seeds", gain_json},
+                {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
+  if (!left_out.empty()) trace["left_out"] = left_out;
+  out.json = {{"features", features}, {"noise", {{"seeds", seeds_}, {"feature_sigma", noise}, {"residual_scale", spread}}},
+                {"trends", trends}, {"parameters", params_json}, {"trace", trace}};
+  return out;
+}
+
 }  // namespace
 
 int run_calibration(const std::string& file, const std::string& dir_name, const CalibrateOptions& opt) {
@@ -84,304 +499,94 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   for (const PointerParameter& p : def.declared) declared.push_back({p.pointer, p.lo, p.hi, p.start, p.log});
   FitResult fr;
   const Evaluation before = loop.fit("declared fit", {}, declared, def.fit, &fr);
-  const Settings fitted = before.settings;
 
-  // 2. the residual in features, against the noise of the fitted model over seeds
-  std::vector<long> seeds = def.fit_seeds;
-  seeds.insert(seeds.end(), def.noise_seeds.begin(), def.noise_seeds.end());
-  std::fprintf(stderr, "granlab calibrate: the fitted model on %zu packing seeds (the noise)\n", seeds.size());
-  const Evaluation noisy = loop.evaluate(fitted, def.train, seeds);
-  const size_t nt = def.train.size();
-  const int nf = kFeatureCount;
-  // a test's features are read up to the same strain on both sides: the compared range,
-  // or the measured curve's last strain when it ends before
-  auto compared_strain = [&](const std::string& t) { return std::min(def.max_axial_strain, data.at(t).curve.eps_a.back()); };
-  std::vector<std::vector<double>> meas(nt), model(nt);
-  std::vector<double> var(nf, 0.0);
-  std::vector<int> var_n(nf, 0);
-  for (size_t i = 0; i < nt; ++i) {
-    const std::string& t = def.train[i];
-    meas[i] = feature_vector(curve_features(data.at(t).curve, compared_strain(t)));
-    std::vector<std::vector<double>> per_seed;
-    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, data.at(t).curve, compared_strain(t)));
-    model[i].assign(nf, 0.0);
-    for (int f = 0; f < nf; ++f) {
-      double s = 0, s2 = 0;
-      int n = 0;
-      for (const auto& v : per_seed)
-        if (std::isfinite(v[f])) s += v[f], s2 += v[f] * v[f], ++n;
-      model[i][f] = n ? s / n : NAN;
-      if (n >= 2) var[f] += (s2 - s * s / n) / (n - 1), ++var_n[f];
-    }
-  }
-  std::vector<double> sigma(nf);  // the seed-to-seed standard deviation of each feature
-  for (int f = 0; f < nf; ++f)
-    sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f));
-  // measured minus the model's mean over S seeds: the noise of one realisation (the
-  // specimen tested) plus that of the mean
-  const double spread = std::sqrt(1 + 1.0 / static_cast<double>(seeds.size()));
-  Eigen::VectorXd r(static_cast<Eigen::Index>(nt * nf));
-  Json features = Json::object();
-  for (size_t i = 0; i < nt; ++i) {
-    Json jt = Json::object();
-    for (int f = 0; f < nf; ++f) {
-      const double d = meas[i][f] - model[i][f];
-      r[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
-      jt[feature_names()[f]] = {{"measured", meas[i][f]}, {"model", model[i][f]}, {"residual", d},
-                                {"in_noise_units", r[static_cast<Eigen::Index>(i * nf + f)]}};
-    }
-    features[def.train[i]] = jt;
-  }
-  Json noise = Json::object();
-  for (int f = 0; f < nf; ++f) noise[feature_names()[f]] = sigma[f];
-  // trends of the residual over the tests: per ln(sigma3) and per e0
-  std::vector<double> lns3, e0s;
-  for (const std::string& t : def.train) lns3.push_back(std::log(data.at(t).sigma3_0)), e0s.push_back(data.at(t).e0);
-  Json trends = Json::object();
-  for (int f = 0; f < nf; ++f) {
-    std::vector<double> res(nt);
-    for (size_t i = 0; i < nt; ++i) res[i] = meas[i][f] - model[i][f];
-    const double a = slope(lns3, res), b = slope(e0s, res);
-    trends[feature_names()[f]] = {{"per_ln_sigma3", std::isfinite(a) ? Json(a) : Json(nullptr)},
-                                  {"per_e0", std::isfinite(b) ? Json(b) : Json(nullptr)}};
-  }
-
-  // 3. trace: sensitivities on the fit seeds (their mean features), in the residual's units
-  auto features_at = [&](const Evaluation& a) {
-    std::vector<std::vector<double>> v;
-    for (const std::string& t : def.train) v.push_back(mean_features(a.runs.at(t), def.fit_seeds.size(), data.at(t).curve, compared_strain(t)));
-    return v;
+  // 2-4, round after round: the residual traced, the effect named added and everything
+  // refitted, then the refitted model's residual traced among the candidates left, while
+  // a round names an effect (its refit lowered the train error) and `rounds` allows
+  Tracer tracer(def, data, lab, loop, declared);
+  FittedModel model{{}, declared, fr.x, before, {}};
+  std::vector<const EffectDef*> left;
+  for (const EffectDef& e : def.effects) left.push_back(&e);
+  std::vector<Round> rounds;
+  std::vector<Evaluation> validated;  // each round's starting model on the validate tests, then the last one's
+  auto validate = [&](const Evaluation& e) {
+    if (def.validate.empty()) return Evaluation{};
+    std::fprintf(stderr, "granlab calibrate: the validate tests\n");
+    return loop.evaluate(e.settings, def.validate, def.fit_seeds);
   };
-  const std::vector<std::vector<double>> base_f = features_at(noisy);
-  auto column = [&](const Evaluation& a, const std::vector<std::vector<double>>& from) {
-    const std::vector<std::vector<double>> fa = features_at(a);
-    Eigen::VectorXd c(r.size());
-    for (size_t i = 0; i < nt; ++i)
-      for (int f = 0; f < nf; ++f) {
-        const double d = fa[i][f] - from[i][f];
-        c[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
-      }
-    return c;
-  };
-  std::fprintf(stderr, "granlab calibrate: sensitivities of the declared parameters and of %zu candidate effect(s)\n",
-               def.effects.size());
-  Eigen::MatrixXd dcols(r.size(), static_cast<Eigen::Index>(declared.size()));
-  std::vector<double> dsteps(declared.size());
-  for (size_t k = 0; k < declared.size(); ++k) {
-    Settings s = fitted;
-    const double x = s[k].second.get<double>(), range = declared[k].hi - declared[k].lo;
-    dsteps[k] = x + 0.1 * range <= declared[k].hi ? 0.1 * range : -0.1 * range;
-    s[k].second = x + dsteps[k];
-    dcols.col(static_cast<Eigen::Index>(k)) = column(loop.evaluate(s, def.train, def.fit_seeds), base_f);
-  }
-  std::vector<TraceCandidate> candidates;
-  Json probes = Json::object();
-  for (const EffectDef& e : def.effects) {
-    Settings on;
-    for (auto it = e.set.begin(); it != e.set.end(); ++it) on.emplace_back(it.key(), it.value());
-    on.insert(on.end(), fitted.begin(), fitted.end());
-    for (const PointerParameter& p : e.parameters) on.emplace_back(p.pointer, p.start);
-    const Evaluation switched = loop.evaluate(on, def.train, def.fit_seeds);
-    TraceCandidate c;
-    c.name = e.name;
-    std::vector<Eigen::VectorXd> cols;
-    Json jp = Json::array();
-    if (!e.set.empty()) {
-      cols.push_back(column(switched, base_f));
-      jp.push_back({{"what", "switched on"}, {"settings", settings_json(on)}});
+  std::string stopped;
+  for (;;) {
+    if (def.rounds > 1)
+      std::fprintf(stderr, "granlab calibrate: round %zu of the trace%s%s\n", rounds.size() + 1,
+                   model.named.empty() ? "" : ", the model with ", joined(model.named, " and ").c_str());
+    if (rounds.empty() || rounds.back().after) validated.push_back(validate(model.train));
+    rounds.push_back(tracer.trace(model, left));
+    const Round& rd = rounds.back();
+    if (!rd.after) {
+      stopped = rd.verdict == "none" ? "the residual is within the noise" : "no candidate left explains the residual";
+      break;
     }
-    const auto switched_f = features_at(switched);
-    for (size_t k = 0; k < e.parameters.size(); ++k) {
-      Settings s = on;
-      s[s.size() - e.parameters.size() + k].second = e.parameters[k].probe;
-      cols.push_back(column(loop.evaluate(s, def.train, def.fit_seeds), switched_f));
-      jp.push_back({{"what", e.parameters[k].pointer + " from " + Loop::fmt(e.parameters[k].start) + " to " +
-                                 Loop::fmt(e.parameters[k].probe)},
-                    {"settings", settings_json(s)}});
+    model = *rd.after;
+    left.erase(std::find(left.begin(), left.end(), model.named.back()));
+    if (rounds.size() >= static_cast<size_t>(def.rounds)) {
+      stopped = "the rounds asked for are done";
+      validated.push_back(validate(model.train));
+      break;
     }
-    c.columns.resize(r.size(), static_cast<Eigen::Index>(cols.size()));
-    for (size_t k = 0; k < cols.size(); ++k) c.columns.col(static_cast<Eigen::Index>(k)) = cols[k];
-    probes[e.name] = jp;
-    candidates.push_back(std::move(c));
-  }
-  // a refit keeps each declared parameter inside its bounds: weight w moves it by w step
-  WeightBounds wb;
-  for (size_t k = 0; k < declared.size(); ++k) {
-    const double x = fitted[k].second.get<double>();
-    const double a = (declared[k].lo - x) / dsteps[k], b = (declared[k].hi - x) / dsteps[k];
-    wb.emplace_back(std::min(a, b), std::max(a, b));
-  }
-  const TraceResult tr = trace_residual(r, dcols, wb, candidates);
-  Json ranking = Json::array();
-  for (const TraceScore& s : tr.ranking)
-    ranking.push_back({{"effect", s.name}, {"explained", s.explained}, {"uncertainty", s.uncertainty},
-                       {"chi2_reduction", s.reduction}, {"significant", s.significant}});
-  // candidates the data cannot tell from the top one: explained within twice the
-  // combined uncertainty of the difference
-  Json alike = Json::array();
-  for (size_t k = 1; k < tr.ranking.size(); ++k) {
-    const TraceScore &a = tr.ranking.front(), &b = tr.ranking[k];
-    if (a.explained - b.explained <= 2 * std::hypot(a.uncertainty, b.uncertainty)) alike.push_back(b.name);
-  }
-  Json remaining = Json::array();
-  for (Eigen::Index i = 0; i < r.size(); ++i)
-    if (std::abs(r[i]) > 3) remaining.push_back(def.train[static_cast<size_t>(i) / nf] + ": " + feature_names()[i % nf]);
-
-  // uncertainty of the declared fit: (J^T J)^-1 in noise units, per unit parameter
-  Json declared_json = Json::object();
-  {
-    const Eigen::MatrixXd jtj = dcols.transpose() * dcols;
-    const Eigen::MatrixXd cov = jtj.completeOrthogonalDecomposition().pseudoInverse();
-    for (size_t k = 0; k < declared.size(); ++k)
-      declared_json[declared[k].name] = {
-          {"value", fr.x[k]},
-          {"uncertainty", std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k])}};
-  }
-
-  // 4. the traced effect added and the model refitted. The projection is linear, from
-  // one probe per parameter: candidates it does not tell from the top one (alike, and
-  // significant themselves) are refitted as well, and the lowest train error of the
-  // refits decides between them (the validate tests never choose).
-  struct Refit {
-    const EffectDef* effect = nullptr;
-    Evaluation after;
-    Json json;
-  };
-  auto refit = [&](const EffectDef& chosen) {
-    Settings fixed;
-    for (auto it = chosen.set.begin(); it != chosen.set.end(); ++it) fixed.emplace_back(it.key(), it.value());
-    // the declared parameters start again from the config's start: their fitted values
-    // compensated for the missing effect, and would hold the refit there
-    std::vector<FitParameter> params = declared;
-    const TraceScore* score = nullptr;
-    for (const TraceScore& s : tr.ranking)
-      if (s.name == chosen.name) score = &s;
-    const Eigen::Index offset = chosen.set.empty() ? 0 : 1;
-    for (size_t k = 0; k < chosen.parameters.size(); ++k) {
-      const PointerParameter& p = chosen.parameters[k];
-      // where the projection points: start + weight (probe - start), inside the bounds (on
-      // a log scale: start (probe / start)^weight)
-      const double w = score->coefficients[offset + static_cast<Eigen::Index>(k)];
-      const double to = p.log && p.start > 0 && p.probe > 0 ? p.start * std::pow(p.probe / p.start, w) : p.start + w * (p.probe - p.start);
-      params.push_back({p.pointer, p.lo, p.hi, std::clamp(to, p.lo, p.hi), p.log});
+    if (left.empty()) {
+      stopped = "every candidate is named";
+      validated.push_back(validate(model.train));
+      break;
     }
-    FitOptions o = def.fit;
-    o.max_evaluations = def.effect_max_evaluations;
-    FitResult fa;
-    Refit r;
-    r.effect = &chosen;
-    r.after = loop.fit("fit with " + chosen.name, fixed, params, o, &fa);
-    Json values = Json::object();
-    for (size_t k = 0; k < params.size(); ++k) values[params[k].name] = fa.x[k];
-    r.json = {{"effect", chosen.name}, {"parameters", values}, {"evaluations", fa.evaluations}, {"stop", fa.stop},
-              {"settings", settings_json(r.after.settings)}};
-    return r;
-  };
-  auto effect_named = [&](const std::string& name) -> const EffectDef* {
-    for (const EffectDef& e : def.effects)
-      if (e.name == name) return &e;
-    return nullptr;
-  };
-  std::vector<Refit> refits;
-  if (const EffectDef* top = effect_named(tr.verdict)) {
-    refits.push_back(refit(*top));
-    if (def.refit_alike)
-      for (const Json& name : alike)
-        for (const TraceScore& s : tr.ranking)
-          if (s.name == name.get<std::string>() && s.significant) refits.push_back(refit(*effect_named(s.name)));
   }
-  // An effect is named only if its refit lowers the declared fit's train error: a refit
-  // that ends where the declared model is (its parameters back at their off values, the
-  // same error) says the effect is not needed, and the residual stays unexplained. Between
-  // several that do, each refit's point is run on the noise seeds as well, and the lowest
-  // mean error over the seeds replaces the projection's top only where it is beyond the
-  // seeds' scatter of the difference (choose_refit); otherwise the projection's top stands.
-  auto train_error = [](const Refit& r) { return std::isfinite(r.after.overall) ? r.after.overall : INFINITY; };
-  // in the ranking's order: its first stands for the projection's top (the top itself
-  // unless its refit did not lower the error)
-  std::vector<size_t> lowering;
-  for (size_t k = 0; k < refits.size(); ++k)
-    if (train_error(refits[k]) < before.overall) lowering.push_back(k);
-  const bool lowered = !lowering.empty();
-  size_t best = 0;
-  for (size_t k = 1; k < refits.size(); ++k)
-    if (train_error(refits[k]) < train_error(refits[best])) best = k;
-  std::map<size_t, std::vector<double>> over_seeds;
-  Json choice_json = nullptr;
-  if (lowering.size() == 1) best = lowering.front();
-  if (lowering.size() > 1) {
-    std::fprintf(stderr, "granlab calibrate: %zu refits lower the train error; their points on %zu packing seeds\n",
-                 lowering.size(), seeds.size());
-    std::vector<std::vector<double>> errs;
-    for (size_t k : lowering) {
-      errs.push_back(loop.seed_errors(loop.evaluate(refits[k].after.settings, def.train, seeds)));
-      over_seeds[k] = errs.back();
-    }
-    const RefitChoice ch = choose_refit(errs);
-    best = lowering[ch.chosen];
-    const bool by_noise = ch.chosen == 0 && ch.margin > 0;  // a lower mean error elsewhere, within its noise
-    const auto lowest = std::min_element(ch.mean_error.begin(), ch.mean_error.end()) - ch.mean_error.begin();
-    choice_json = {{"seeds", seeds}, {"candidates", lowering.size()},
-                   {"lowest_mean_error", refits[lowering[static_cast<size_t>(lowest)]].effect->name},
-                   {"margin_to_projection_top", std::isfinite(ch.margin) ? Json(ch.margin) : Json(nullptr)},
-                   {"margin_noise", ch.margin_noise},
-                   {"rule", by_noise ? "the projection's top stands: the lower mean error is within twice its standard error over the seeds"
-                                     : ch.chosen == 0 ? "the projection's top has the lowest mean error over the seeds"
-                                                      : "the lowest mean error over the seeds, beyond twice its standard error"}};
-    Json alike_after = Json::array();
-    for (size_t k : ch.not_told_from) alike_after.push_back(refits[lowering[k]].effect->name);
-    choice_json["told_apart"] = alike_after.empty();
-    choice_json["not_told_from"] = alike_after;
-    std::fprintf(stderr, "granlab calibrate: %s (margin %.4f, its noise %.4f)\n", choice_json["rule"].get<std::string>().c_str(),
-                 ch.margin, ch.margin_noise);
-    if (!alike_after.empty())
-      std::fprintf(stderr, "granlab calibrate: %s is not told from %s by these data either: their refits' errors differ "
-                   "within the seeds' scatter (more packing seeds, a larger specimen or another path would tell)\n",
-                   refits[best].effect->name.c_str(), alike_after.dump().c_str());
-  }
-  const EffectDef* chosen = lowered ? refits[best].effect : nullptr;
-  const std::string verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : "unexplained";
-  Evaluation after = chosen ? refits[best].after : before;
-  Json after_json = chosen ? refits[best].json : Json(nullptr);
-  Json refits_json = Json::array();
-  for (size_t k = 0; k < refits.size(); ++k) {
-    const Refit& r = refits[k];
-    Json j = {{"effect", r.effect->name}, {"train_error", std::isfinite(r.after.overall) ? Json(r.after.overall) : Json(nullptr)},
-              {"parameters", r.json["parameters"]}, {"evaluations", r.json["evaluations"]}};
-    if (over_seeds.count(k)) {
-      Json e = Json::array();
-      for (double v : over_seeds[k]) e.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
-      j["seed_errors"] = e;
-    }
-    refits_json.push_back(j);
-  }
-  if (lowering.size() > 1)
-    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s is named\n",
-                 refits.size(), verdict.c_str());
-  if (!refits.empty() && !lowered)
-    std::fprintf(stderr, "granlab calibrate: no refit lowered the declared fit's train error (%.4f; the best refit, %s, %.4f): unexplained\n",
-                 before.overall, refits[best].effect->name.c_str(), train_error(refits[best]));
+  const Evaluation& after = model.train;
 
   // 5. errors before and after, train and validate
-  std::fprintf(stderr, "granlab calibrate: the validate tests\n");
-  const Evaluation vb = def.validate.empty() ? Evaluation{} : loop.evaluate(before.settings, def.validate, def.fit_seeds);
-  const Evaluation va = !chosen || def.validate.empty() ? vb : loop.evaluate(after.settings, def.validate, def.fit_seeds);
-
-  out["declared"] = {{"parameters", declared_json}, {"evaluations", fr.evaluations}, {"stop", fr.stop},
-                     {"settings", settings_json(fitted)}};
+  const Evaluation& vb = validated.front();
+  const Evaluation& va = validated.back();
+  const Json& first = rounds.front().json;
+  out["declared"] = {{"parameters", first["parameters"]}, {"evaluations", fr.evaluations}, {"stop", fr.stop},
+                     {"settings", settings_json(before.settings)}};
   out["errors"] = {{"before", {{"train", errors_json(before, wr, wv)}, {"validate", errors_json(vb, wr, wv)}}},
                    {"after", {{"train", errors_json(after, wr, wv)}, {"validate", errors_json(va, wr, wv)}}}};
   out["stress_ratio_rms"] = {{"train", {{"before", ratio_rms(before)}, {"after", ratio_rms(after)}}},
                              {"validate", {{"before", ratio_rms(vb)}, {"after", ratio_rms(va)}}}};
-  out["noise"] = {{"seeds", seeds}, {"feature_sigma", noise}, {"residual_scale", spread}};
-  out["features"] = features;
-  out["trends"] = trends;
-  out["trace"] = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
-                  {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", verdict},
-                  {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
-                  {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},
-                  {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
-  out["after"] = after_json;
+  out["noise"] = first["noise"];
+  out["features"] = first["features"];
+  out["trends"] = first["trends"];
+  out["trace"] = first["trace"];
+  // the last refit that named an effect: every parameter of the final model
+  out["after"] = nullptr;
+  for (const Round& rd : rounds)
+    if (rd.after) out["after"] = rd.after_json;
+  Json verdicts = Json::array();
+  for (const EffectDef* e : model.named) verdicts.push_back(e->name);
+  out["verdicts"] = verdicts;
+  // every round: the model it started from, its verdict and the errors before and after
+  // it (train on the fit seeds, validate); a later round's residual and trace in full
+  Json rounds_json = Json::array();
+  for (size_t k = 0; k < rounds.size(); ++k) {
+    const Round& rd = rounds[k];
+    const Evaluation& from = k == 0 ? before : rounds[k - 1].after->train;
+    const Evaluation& to = rd.after ? rd.after->train : from;
+    const Evaluation& vfrom = validated[k];
+    const Evaluation& vto = rd.after ? validated[k + 1] : vfrom;
+    Json named_before = Json::array();
+    for (size_t j = 0; j < k; ++j) named_before.push_back(rounds[j].verdict);
+    Json j = {{"round", k + 1}, {"with", named_before}, {"verdict", rd.verdict},
+              {"train_error", {{"before", from.overall}, {"after", to.overall}}},
+              {"validate_error", {{"before", vfrom.overall}, {"after", vto.overall}}},
+              {"stress_ratio_rms", {{"train", {{"before", ratio_rms(from)}, {"after", ratio_rms(to)}}},
+                                    {"validate", {{"before", ratio_rms(vfrom)}, {"after", ratio_rms(vto)}}}}},
+              {"after", rd.after_json}};
+    if (k > 0) j.update(rd.json);
+    for (const char* e : {"train_error", "validate_error"})
+      for (const char* w : {"before", "after"})
+        if (!std::isfinite(j[e][w].get<double>())) j[e][w] = nullptr;
+    rounds_json.push_back(j);
+  }
+  out["rounds"] = rounds_json;
+  out["stopped"] = stopped;
 
   // the mapping of every test onto the model, from the runs themselves
   Json mapping = Json::object();
@@ -428,6 +633,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
   const fs::path tmp = dir / "calibration.json.tmp";
   std::ofstream(tmp) << out.dump(2) << '\n';
   fs::rename(tmp, dir / "calibration.json");
+  const std::string verdict = model.named.empty() ? rounds.back().verdict : joined(model.named, " then ");
   std::fprintf(stderr, "granlab calibrate: verdict %s; stress-ratio RMS train %.4f -> %.4f, validate %.4f -> %.4f -> %s\n",
                verdict.c_str(), ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va),
                (dir / "calibration.json").c_str());

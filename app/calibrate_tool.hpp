@@ -13,7 +13,9 @@
 //      effect and to the declared parameters at the fitted point, on the fit seed; the
 //      ranking and the verdict: an effect's name, "none" or "unexplained";
 //   4. a named effect is added and the model refitted with its parameters and the
-//      declared ones free, starting where the projection points;
+//      declared ones free, starting where the projection points; with "rounds" above
+//      1, steps 2-4 again on the refitted model among the candidates left, while a
+//      round names an effect;
 //   5. errors before and after, on the train and the validate tests.
 // DIR receives calibration.json (everything above, every run used, the dimensionless
 // mapping of every test: sigma3, e0 targets and reached, kappa, I), report.html with

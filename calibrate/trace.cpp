@@ -97,10 +97,6 @@ TraceResult trace_residual(const Eigen::VectorXd& r, const Eigen::MatrixXd& decl
   return out;
 }
 
-namespace {
-
-// mean and standard error of the paired differences a_s - b_s (a failed run of a counts
-// as beyond any margin)
 std::pair<double, double> paired_margin(const std::vector<double>& a, const std::vector<double>& b) {
   const size_t n = std::min(a.size(), b.size());
   if (n == 0) return {0.0, 0.0};
@@ -116,7 +112,6 @@ std::pair<double, double> paired_margin(const std::vector<double>& a, const std:
   return {mean, se};
 }
 
-}  // namespace
 
 RefitChoice choose_refit(const std::vector<std::vector<double>>& errors) {
   RefitChoice c;

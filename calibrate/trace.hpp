@@ -27,6 +27,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace granlab {
@@ -85,5 +86,9 @@ struct RefitChoice {
 };
 
 RefitChoice choose_refit(const std::vector<std::vector<double>>& errors);
+
+// The mean of the paired differences a_s - b_s over the seeds and its standard error (0
+// with one seed); a failed run of a (inf) counts as beyond any margin.
+std::pair<double, double> paired_margin(const std::vector<double>& a, const std::vector<double>& b);
 
 }  // namespace granlab

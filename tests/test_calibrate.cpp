@@ -9,14 +9,17 @@
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
 #include "app/calibrate_lab.hpp"
+#include "app/calibrate_tool.hpp"
 #include "app/config/calibrate_config.hpp"
 #include "app/output_folder.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
+#include <set>
 
 using namespace granlab;
 using namespace granlab::test;
@@ -333,6 +336,13 @@ TEST_CASE("between alike refits, a lower error within the seeds' scatter leaves 
   const RefitChoice top = choose_refit({{0.10, 0.12}, {0.20, 0.21}});
   CHECK(top.chosen == 0);
   CHECK(top.margin == 0);
+  // a refit's gain over the model it started from, paired per seed: 0.05, 0.01, 0.03 has
+  // the mean 0.03 and the standard error sd / sqrt 3 = 0.02 / sqrt 3
+  const auto [gain, gain_noise] = paired_margin({0.30, 0.25, 0.28}, {0.25, 0.24, 0.25});
+  CHECK(gain == Approx(0.03).margin(1e-12));
+  CHECK(gain_noise == Approx(0.02 / std::sqrt(3.0)).epsilon(1e-9));
+  CHECK(paired_margin({0.3}, {0.2}).second == 0);
+  CHECK(std::isinf(paired_margin({INFINITY, 0.2}, {0.1, 0.1}).first));
   // one seed: nothing to measure the scatter with, the lower error decides
   const RefitChoice one = choose_refit({{0.20}, {0.19}});
   CHECK(one.chosen == 1);
@@ -490,7 +500,7 @@ TEST_CASE("an effect whose refit ends back at the declared model is not named: t
   CHECK(c["errors"]["after"]["train"]["overall"].get<double>() == before);
   std::ifstream in(d / "cal" / "report.html");
   const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  CHECK(html.find("none lowered the declared fit's train error") != std::string::npos);
+  CHECK(html.find("none lowered the fitted model's train error") != std::string::npos);
 }
 
 TEST_CASE("a control made with the declared model itself is traced to none", "[calibrate][hidden]") {
@@ -500,6 +510,192 @@ TEST_CASE("a control made with the declared model itself is traced to none", "[c
   CHECK(c["trace"]["verdict"] == "none");
   CHECK(c["after"].is_null());  // nothing added: the errors after are those before
   CHECK(c["stress_ratio_rms"]["validate"]["after"] == c["stress_ratio_rms"]["validate"]["before"]);
+}
+
+namespace {
+
+// A stand-in for the engine, for the loop's own logic at no cost: a run's curve is a
+// closed form of its model's friction, rolling resistance, clump template and wall
+// friction, with a packing seed's scatter, written as the run folder the engine would
+// write (macro.csv, summary.json and the manifest). Each candidate moves the six features
+// its own way: rolling resistance the peak, its strain and the dilation; the clumps the
+// stress ratio at the end and the dilation; rough walls the peak and its strain; the
+// friction everything; a stiffer linear law (kn) an earlier, stiffer peak.
+TriaxialCurve surrogate_curve(const Json& c, double* e0 = nullptr) {
+  const double mu = c["material"]["friction"], wall = c["wall_material"]["friction"];
+  const double mu_r = c["material"].value("rolling_friction", 0.0);
+  const double stiffness = c["material"].value("kn", 2e6) / 2e6;  // a Hertz material: as the declared one
+  const double clumps = c["specimen"]["templates"].contains("P2") ? 1 : 0;
+  const double s3 = c["stages"][2]["stress"];
+  std::mt19937_64 rng(static_cast<uint64_t>(c["specimen"]["seed"].get<long>()) * 7919 + static_cast<uint64_t>(s3));
+  std::normal_distribution<double> n01(0, 1);
+  const double pressure = std::pow(s3 / 1e5, -0.03);
+  const double peak = (3.2 + 3.0 * mu + 4.0 * mu_r + 1.2 * wall) * pressure * (1 + 0.01 * n01(rng));
+  const double end = (2.6 + 2.0 * mu + 1.0 * clumps + 0.3 * mu_r + 0.2 * wall) * pressure * (1 + 0.01 * n01(rng));
+  const double at = (0.012 + 0.02 * mu_r + 0.008 * wall - 0.003 * clumps) / std::sqrt(stiffness) * (1 + 0.02 * n01(rng));
+  const double dilation = (0.3 + 0.5 * mu + 1.2 * mu_r + 0.25 * clumps) * (1 + 0.03 * n01(rng));
+  if (e0) *e0 = 0.62 + 0.005 * n01(rng);
+  TriaxialCurve k;
+  double ev = 0;
+  for (int i = 0; i <= 200; ++i) {
+    const double e = 2.5e-4 * i, x = e / at;
+    const double ratio = x <= 1 ? 1 + (peak - 1) * x * std::exp(1 - x) : end + (peak - end) * std::exp(-0.5 * (x - 1) * (x - 1));
+    if (i > 0)
+      ev += 2.5e-4 * (-0.3 + (dilation + 0.3) / (1 + std::exp(-(e - 0.5 * at) / (0.1 * at))) * std::exp(-std::max(0.0, e - at) / 0.03));
+    k.eps_a.push_back(e);
+    k.eps_v.push_back(ev);
+    k.sigma1.push_back(ratio * s3);
+    k.sigma3.push_back(s3);
+  }
+  return k;
+}
+
+int surrogate_runner(const std::vector<CampaignRun>& runs, const Json&, const std::string& dir, const CampaignOptions&) {
+  for (const CampaignRun& r : runs) {
+    const fs::path d = fs::path(dir) / r.name;
+    if (fs::exists(d / kManifestFile)) continue;
+    fs::create_directories(d);
+    double e0 = 0;
+    const TriaxialCurve k = surrogate_curve(r.config, &e0);
+    std::ofstream m(d / "macro.csv");
+    m << "stage,eps1,eps_v,sigma1,sigma2,sigma3\n";
+    for (size_t i = 0; i < k.size(); ++i)
+      m << "shear," << k.eps_a[i] << ',' << k.eps_v[i] << ',' << k.sigma1[i] << ',' << k.sigma3[i] << ',' << k.sigma3[i] << '\n';
+    m.close();
+    std::ofstream(d / "summary.json") << Json{{"e0", e0}}.dump();
+    write_manifest(d);
+  }
+  return 0;
+}
+
+// The candidates of shape.json (rolling resistance, rough walls, seed 004's P2 clumps)
+// calibrated against the surrogate's curves of `truth` (the declared model changed) on
+// packing seed 11, at 100 and 300 kPa (train) and 200 kPa (validate), with `edit` applied
+// to the calibration file; its calibration.json.
+Json calibrate_surrogate(const std::string& name, const std::function<void(Json&)>& truth, const std::function<void(Json&)>& edit) {
+  const fs::path d = scratch("calibrate", name);
+  fs::copy(kData / "model.json", d / "model.json");
+  const Json model = read_json_file((kData / "model.json").string());
+  std::ofstream curves(d / "curves.csv"), programme(d / "programme.csv");
+  curves << "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\n";
+  programme << "test_id,sigma_r0_kPa,e0\n";
+  for (int kpa : {100, 200, 300}) {
+    Json c = model;
+    truth(c);
+    c["specimen"]["seed"] = 11;
+    c["stages"][0]["stress"] = c["stages"][2]["stress"] = kpa * 1e3;
+    double e0 = 0;
+    const TriaxialCurve k = surrogate_curve(c, &e0);
+    const std::string id = std::to_string(kpa) + "kPa";
+    for (size_t i = 0; i < k.size(); i += 4)
+      curves << id << ',' << 100 * k.eps_a[i] << ',' << -100 * k.eps_v[i] << ',' << kpa << ',' << k.sigma1[i] / 1e3 << '\n';
+    programme << id << ',' << kpa << ',' << e0 << '\n';
+  }
+  curves.close();
+  programme.close();
+  Json cal = read_json_file((kData / "shape.json").string());
+  cal["measured"]["curves"] = "curves.csv";
+  cal["measured"]["programme"] = "programme.csv";
+  cal["measured"]["tests"] = {{"100kPa", "train"}, {"300kPa", "train"}, {"200kPa", "validate"}};
+  edit(cal);
+  std::ofstream(d / "cal.json") << cal.dump(1);
+  CalibrateOptions opt;
+  opt.plots = false;
+  opt.runner = surrogate_runner;
+  REQUIRE(run_calibration((d / "cal.json").string(), (d / "out").string(), opt) == 0);
+  return read_json_file((d / "out" / "calibration.json").string());
+}
+
+void hidden_rolling_and_clumps(Json& c) {
+  c["material"]["rolling_friction"] = 0.3;
+  c["specimen"]["templates"] = read_json_file((kData / "shape.json").string())["effects"]["particle_shape"]["set"]["/specimen/templates"];
+}
+
+}  // namespace
+
+TEST_CASE("two hidden effects are traced round after round: each named once, then the residual is within the noise",
+          "[calibrate]") {
+  // the surrogate's data with rolling resistance mu_r = 0.3 and the P2 clumps (friction
+  // 0.5), calibrated with up to three rounds
+  const Json c = calibrate_surrogate("two_effects", hidden_rolling_and_clumps, [](Json& cal) { cal["rounds"] = 3; });
+  INFO(c["rounds"].dump(1));
+  const Json& rounds = c["rounds"];
+  REQUIRE(rounds.size() == 3);
+  std::set<std::string> named = {c["verdicts"][0], c["verdicts"][1]};
+  CHECK(c["verdicts"].size() == 2);
+  CHECK(named == std::set<std::string>{"rolling_resistance", "particle_shape"});
+  CHECK(rounds[0]["verdict"] == c["trace"]["verdict"]);
+  CHECK(rounds[1]["with"] == Json::array({c["verdicts"][0]}));
+  CHECK(rounds[2]["verdict"] == "none");
+  CHECK(c["stopped"] == "the residual is within the noise");
+  // round 2's model starts where round 1's refit ended, and each round lowers the error
+  CHECK(rounds[1]["train_error"]["before"] == rounds[0]["train_error"]["after"]);
+  for (size_t k = 0; k < 2; ++k) CHECK(rounds[k]["train_error"]["after"].get<double>() < rounds[k]["train_error"]["before"].get<double>());
+  // and beyond the seeds' scatter: the gain on each of the fit and noise seeds
+  for (const Json* t : {&c["trace"], &rounds[1]["trace"]}) {
+    const Json& g = (*t)["gain_over_seeds"];
+    CHECK(g["beyond_noise"] == true);
+    CHECK(g["seeds"] == Json::array({5, 6, 7}));
+    CHECK(g["margin"].get<double>() > 2 * g["margin_noise"].get<double>());
+  }
+  // the final model holds both effects and every parameter near the truth
+  const Json& p = c["after"]["parameters"];
+  CHECK(std::abs(p["/material/rolling_friction"].get<double>() / 0.3 - 1) <= 0.1);
+  CHECK(std::abs(p["/material/friction"].get<double>() / 0.5 - 1) <= 0.1);
+  CHECK(c["after"]["settings"].contains("/specimen/templates"));
+  const Json& e = c["errors"];
+  CHECK(e["after"]["train"]["overall"] == rounds[1]["train_error"]["after"]);
+  CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 5);
+  CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 4);
+
+  // one round (the default): the first effect alone, the errors after are its refit's
+  const Json one = calibrate_surrogate("two_effects_one_round", hidden_rolling_and_clumps, [](Json&) {});
+  CHECK(one["verdicts"] == Json::array({c["verdicts"][0]}));
+  CHECK(one["rounds"].size() == 1);
+  CHECK(one["stopped"] == "the rounds asked for are done");
+  CHECK(one["errors"]["after"]["train"]["overall"] == rounds[0]["train_error"]["after"]);
+  CHECK(one["trace"] == c["trace"]);
+  // a single hidden effect: named in round 1, round 2 finds the residual within the noise
+  const Json single = calibrate_surrogate("one_effect", [](Json& m) { m["material"]["rolling_friction"] = 0.3; },
+                                          [](Json& cal) { cal["rounds"] = 3; });
+  CHECK(single["verdicts"] == Json::array({"rolling_resistance"}));
+  REQUIRE(single["rounds"].size() == 2);
+  CHECK(single["rounds"][1]["verdict"] == "none");
+}
+
+TEST_CASE("a candidate whose change cannot join an effect named before is left out of the next round, and said so",
+          "[calibrate]") {
+  // a stiffer linear law hidden; the candidates: its kn, and Hertz-Mindlin contacts, whose
+  // material has no kn. Round 1 names the stiffness; in round 2 Hertz with the fitted kn
+  // is no valid run, so it is left out with the reader's reason
+  const Json c = calibrate_surrogate("left_out", [](Json& m) { m["material"]["kn"] = 4e6; }, [](Json& cal) {
+    cal["rounds"] = 2;
+    cal["effects"] = {
+        {"contact_stiffness", {{"parameters", {{"/material/kn", {{"bounds", {1e6, 8e6}}, {"start", 2e6}, {"probe", 3e6}, {"scale", "log"}}}}}}},
+        {"hertz_mindlin", {{"set", {{"/material", {{"model", "hertz_mindlin"}, {"density", 2650}, {"young", 1.35e11},
+                                                   {"poisson", 0.25}, {"friction", 0.5}, {"restitution", 0.8}}},
+                                     {"/wall_material", {{"model", "hertz_mindlin"}, {"young", 1.35e11}, {"poisson", 0.25},
+                                                         {"friction", 0.0}, {"restitution", 0.8}}}}}}}};
+  });
+  INFO(c["rounds"].dump(1));
+  CHECK(c["verdicts"] == Json::array({"contact_stiffness"}));
+  CHECK(std::abs(c["after"]["parameters"]["/material/kn"].get<double>() / 4e6 - 1) <= 0.1);
+  REQUIRE(c["rounds"].size() == 2);
+  const Json& t = c["rounds"][1]["trace"];
+  REQUIRE(t.contains("left_out"));
+  CHECK(t["left_out"][0]["effect"] == "hertz_mindlin");
+  CHECK(t["left_out"][0]["why"].get<std::string>().find("kn") != std::string::npos);
+  CHECK(t["ranking"].empty());
+  // the config reader: rounds a positive integer
+  const fs::path d = scratch("calibrate", "rounds_refused");
+  for (const char* f : {"shape.json", "shape.csv", "shape_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  Json cal = read_json_file((d / "shape.json").string());
+  cal["rounds"] = 0;
+  std::ofstream(d / "bad.json") << cal.dump(1);
+  const CliResult b = granlab_cli({"calibrate", "bad.json", "-o", "out"}, d);
+  CHECK(b.status == 2);
+  CHECK(b.err.find("/rounds") != std::string::npos);
+  CHECK_FALSE(fs::exists(d / "out"));
 }
 
 TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the grading", "[calibrate]") {

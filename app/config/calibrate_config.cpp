@@ -121,7 +121,7 @@ CalibrationDef read_calibration(const std::string& file) {
   const Json j = read_json_file(file);
   const fs::path base = fs::path(file).parent_path();
   const JsonNode root(j, "");
-  root.allow_only({"description", "measured", "model", "fit", "effects", "effect_max_evaluations", "refit_alike"});
+  root.allow_only({"description", "measured", "model", "fit", "effects", "effect_max_evaluations", "refit_alike", "rounds"});
   CalibrationDef d;
 
   const JsonNode m = root.at("measured");
@@ -298,6 +298,7 @@ CalibrationDef read_calibration(const std::string& file) {
   d.effect_max_evaluations =
       static_cast<int>(root.integer("effect_max_evaluations", 2 * d.fit.max_evaluations, 1, 10000));
   d.refit_alike = root.boolean("refit_alike", true);
+  d.rounds = static_cast<int>(root.integer("rounds", 1, 1, 1000));
   // every test used must have a curve to compare: three records in the compared range
   for (const auto* role : {&d.train, &d.validate})
     for (const std::string& id : *role) {

@@ -49,9 +49,13 @@
 //     "hertz_mindlin": {"set": {"/material": {...}}, "parameters": {...}}, ...
 //   },
 //   "effect_max_evaluations": 24,             // the refit with the traced effect (default 2x fit's)
-//   "refit_alike": true                       // candidates the trace does not tell from the top
+//   "refit_alike": true,                      // candidates the trace does not tell from the top
 //                                             // one are refitted too, and the lowest train error
 //                                             // decides (default true; false: the projection's top)
+//   "rounds": 1                               // rounds of trace and refit at most (default 1): a
+//                                             // round that names an effect is followed by another
+//                                             // on the refitted model, among the candidates left,
+//                                             // until one names none ("none" or "unexplained")
 // }
 // A declared parameter's pointer must name a number in the model; an effect's pointer
 // must name a member of an object in the model (after its "set"), so that an effect may
@@ -120,7 +124,8 @@ struct CalibrationDef {
   FitOptions fit;
   std::vector<EffectDef> effects;
   int effect_max_evaluations = 0;  // 0: twice fit.max_evaluations
-  bool refit_alike = true;         // refit the significant candidates alike to the top as well
+  bool refit_alike = true;         // refit the candidates alike to the top as well
+  int rounds = 1;                  // rounds of trace and refit at most
 };
 
 // Reads and validates a calibration file; its measured files are read too (DataError
