@@ -50,8 +50,9 @@
 //   },
 //   "effect_max_evaluations": 24,             // the refit with the traced effect (default 2x fit's)
 //   "refit_alike": true,                      // candidates the trace does not tell from the top
-//                                             // one are refitted too, and the lowest train error
-//                                             // decides (default true; false: the projection's top)
+//                                             // one are refitted too, and their errors over the
+//                                             // seeds decide (default true; false: the
+//                                             // projection's top alone)
 //   "rounds": 1                               // rounds of trace and refit at most (default 1): a
 //                                             // round that names an effect is followed by another
 //                                             // on the refitted model, among the candidates left,
