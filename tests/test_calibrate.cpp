@@ -870,4 +870,9 @@ TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibr
   CHECK(hr.at("hertz_ramp_400kPa").curve.size() == 67);
   const Json model_ramp = read_json_file((dir / "model_ramp.json").string());
   CHECK(model_ramp["stages"][2]["ramp_strain"] == 0.002);
+  // the two-effect set of tests/data/calibration, run by hand with three rounds (session 29)
+  const CalibrationDef two = read_calibration((kData / "rolling_shape.json").string());
+  CHECK(two.rounds == 3);
+  CHECK(two.effects.size() == 3);
+  CHECK(read_measured(two.curve_files, two.programme_file, two.eps_v_sign).size() == 3);
 }

@@ -21,6 +21,8 @@ axial strain) and its programme (test_id, sigma_r0_kPa, e0).
     hertz_seed12  the hertz set on packing seed 12: calibrated with rolling resistance and
               rough walls as the only candidates (hertz_seed12.json), the projection names
               rolling resistance, and both refits end back at the declared model
+    rolling_shape  two effects at once, rolling resistance mu_r = 0.3 and the shape set's
+              clumps (friction 0.5): calibrated by hand with "rounds" (rolling_shape.json)
 """
 import csv, json, os, subprocess, sys, tempfile
 
@@ -36,12 +38,16 @@ SETS = {
     "shape": (lambda m: m["specimen"].update(templates={"P2": {"spheres": [[0.425742, 0.0, 0.187372, 1.0], [-0.425742, 0.0, 0.187372, 1.0], [0.0, 0.377031, -0.187372, 1.0], [0.0, -0.377031, -0.187372, 1.0]]}}), [100, 200, 300]),
 }
 SETS["hertz_seed12"] = SETS["hertz"]
+# two effects at once: rolling resistance and the P2 clumps (run by hand with "rounds",
+# CALIBRATION.md session 29)
+SETS["rolling_shape"] = (lambda m: (SETS["rolling"][0](m), SETS["shape"][0](m)), [100, 200, 300])
 SEED = {"hertz_seed12": 12}  # every other set on packing seed 11
 DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (friction 0.5)",
                "hertz": "hertz_mindlin contacts, young 1.35e11 Pa, poisson 0.25, restitution 0.8 (friction 0.5)",
                "platen": "wall friction 0.4 (friction 0.5)",
                "shape": "P2 four-sphere clumps instead of spheres (friction 0.5)"}
 DESCRIPTION["hertz_seed12"] = DESCRIPTION["hertz"]
+DESCRIPTION["rolling_shape"] = "rolling_friction 0.3 and P2 four-sphere clumps instead of spheres (friction 0.5)"
 
 
 def main(granlab, only=None):
