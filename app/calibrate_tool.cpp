@@ -502,7 +502,7 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
 
   // 2-4, round after round: the residual traced, the effect named added and everything
   // refitted, then the refitted model's residual traced among the candidates left, while
-  // a round names an effect (its refit lowered the train error) and `rounds` allows
+  // a round names an effect (its refit's gain beyond the seeds' scatter) and `rounds` allows
   Tracer tracer(def, data, lab, loop, declared);
   FittedModel model{{}, declared, fr.x, before, {}};
   std::vector<const EffectDef*> left;
