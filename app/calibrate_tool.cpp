@@ -98,8 +98,6 @@ class Tracer {
     seeds_.insert(seeds_.end(), def.noise_seeds.begin(), def.noise_seeds.end());
   }
 
-  const std::vector<long>& seeds() const { return seeds_; }
-
   Round trace(const FittedModel& m, const std::vector<const EffectDef*>& effects);
 
  private:
