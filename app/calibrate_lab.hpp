@@ -67,8 +67,11 @@ inline bool declared_in_shear_stage(const CalibrationDef& def) {
   const Json& stages = def.campaign.value("stages", Json::array());
   if (!stages.is_array() || stages.empty() || def.declared.empty()) return false;
   const std::string shear = "/stages/" + std::to_string(stages.size() - 1) + "/";
-  for (const PointerParameter& p : def.declared)
+  for (const PointerParameter& p : def.declared) {
     if (p.pointer.rfind(shear, 0) != 0) return false;
+    for (const auto& [q, ratio] : p.scales)
+      if (q.rfind(shear, 0) != 0) return false;  // a value it scales outside the shear stage
+  }
   return true;
 }
 
@@ -95,7 +98,11 @@ class Laboratory {
   Json test_config(const Settings& s, const std::string& id, long seed) const {
     const MeasuredTest& t = data_.at(id);
     Json c = def_.campaign;
-    for (const auto& [p, v] : s) c[Json::json_pointer(p)] = v;
+    for (const auto& [p, v] : s) {
+      c[Json::json_pointer(p)] = v;
+      if (const auto f = def_.scaled_with.find(p); f != def_.scaled_with.end() && v.is_number())
+        for (const auto& [q, ratio] : f->second) c[Json::json_pointer(q)] = ratio * v.get<double>();
+    }
     for (const std::string& p : def_.sigma3_pointers) c[Json::json_pointer(p)] = t.sigma3_0;
     const InitialStateDef& is = def_.initial_state;
     if (!is.pointer.empty()) c[Json::json_pointer(is.pointer)] = initial_state_value(t);

@@ -197,11 +197,12 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     return c;
   };
   // a candidate's model: the named effects, its own switch, the fitted parameters, then its
-  // own parameters at their start
+  // own parameters at their start (less the declared parameters it replaces)
   auto switched_on = [&](const EffectDef& e) {
     Settings on = m.fixed;
     for (auto it = e.set.begin(); it != e.set.end(); ++it) on.emplace_back(it.key(), it.value());
-    on.insert(on.end(), fitted.begin() + static_cast<std::ptrdiff_t>(first), fitted.end());
+    for (size_t k = first; k < fitted.size(); ++k)
+      if (!e.replaces_parameter(fitted[k].first)) on.push_back(fitted[k]);
     for (const PointerParameter& p : e.parameters) on.emplace_back(p.pointer, p.start);
     return on;
   };
@@ -321,11 +322,15 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     for (auto it = chosen.set.begin(); it != chosen.set.end(); ++it) x.model.fixed.emplace_back(it.key(), it.value());
     // the declared parameters start again from the config's start: their fitted values
     // compensated for the missing effect, and would hold the refit there; an effect named
-    // in an earlier round starts from its fitted value, the size its own round found
+    // in an earlier round starts from its fitted value, the size its own round found. A
+    // declared parameter the effect replaces is left out.
     std::vector<FitParameter>& ps = x.model.params;
     for (size_t k = 0; k < params.size(); ++k) {
-      ps.push_back(k < declared_.size() ? declared_[k] : params[k]);
-      if (k >= declared_.size()) ps.back().start = std::clamp(m.x[k], params[k].lo, params[k].hi);
+      if (chosen.replaces_parameter(params[k].name)) continue;
+      const auto declared = std::find_if(declared_.begin(), declared_.end(),
+                                         [&](const FitParameter& d) { return d.name == params[k].name; });
+      ps.push_back(declared != declared_.end() ? *declared : params[k]);
+      if (declared == declared_.end()) ps.back().start = std::clamp(m.x[k], params[k].lo, params[k].hi);
     }
     const TraceScore* score = nullptr;
     for (const TraceScore& s : tr.ranking)

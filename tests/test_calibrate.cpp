@@ -520,13 +520,17 @@ namespace {
 // write (macro.csv, summary.json and the manifest). Each candidate moves the six features
 // its own way: rolling resistance the peak, its strain and the dilation; the clumps the
 // stress ratio at the end and the dilation; rough walls the peak and its strain; the
-// friction everything; a stiffer linear law (kn) an earlier, stiffer peak.
+// friction everything; a stiffer contact law an earlier, stiffer peak: a linear law's kn
+// alike at every pressure, a Hertz-Mindlin one's stiffness growing as young^(2/3)
+// sigma3^(1/3) (as the declared kn at 100 kPa with young 1.35e11).
 TriaxialCurve surrogate_curve(const Json& c, double* e0 = nullptr) {
   const double mu = c["material"]["friction"], wall = c["wall_material"]["friction"];
   const double mu_r = c["material"].value("rolling_friction", 0.0);
-  const double stiffness = c["material"].value("kn", 2e6) / 2e6;  // a Hertz material: as the declared one
   const double clumps = c["specimen"]["templates"].contains("P2") ? 1 : 0;
   const double s3 = c["stages"][2]["stress"];
+  const double stiffness = c["material"].value("model", "linear") == "hertz_mindlin"
+                               ? std::pow(c["material"]["young"].get<double>() / 1.35e11, 2.0 / 3) * std::cbrt(s3 / 1e5)
+                               : c["material"]["kn"].get<double>() / 2e6;
   std::mt19937_64 rng(static_cast<uint64_t>(c["specimen"]["seed"].get<long>()) * 7919 + static_cast<uint64_t>(s3));
   std::normal_distribution<double> n01(0, 1);
   const double pressure = std::pow(s3 / 1e5, -0.03);
@@ -570,16 +574,18 @@ int surrogate_runner(const std::vector<CampaignRun>& runs, const Json&, const st
 
 // The candidates of shape.json (rolling resistance, rough walls, seed 004's P2 clumps)
 // calibrated against the surrogate's curves of `truth` (the declared model changed) on
-// packing seed 11, at 100 and 300 kPa (train) and 200 kPa (validate), with `edit` applied
-// to the calibration file; its calibration.json.
-Json calibrate_surrogate(const std::string& name, const std::function<void(Json&)>& truth, const std::function<void(Json&)>& edit) {
+// packing seed 11, at 100 and 300 kPa (train) and 200 kPa (validate) unless `kpa_series`
+// says otherwise (train, train, validate), with `edit` applied to the calibration file;
+// its calibration.json.
+Json calibrate_surrogate(const std::string& name, const std::function<void(Json&)>& truth, const std::function<void(Json&)>& edit,
+                         const CampaignRunner& runner = surrogate_runner, std::array<int, 3> kpa_series = {100, 300, 200}) {
   const fs::path d = scratch("calibrate", name);
   fs::copy(kData / "model.json", d / "model.json");
   const Json model = read_json_file((kData / "model.json").string());
   std::ofstream curves(d / "curves.csv"), programme(d / "programme.csv");
   curves << "test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\n";
   programme << "test_id,sigma_r0_kPa,e0\n";
-  for (int kpa : {100, 200, 300}) {
+  for (int kpa : kpa_series) {
     Json c = model;
     truth(c);
     c["specimen"]["seed"] = 11;
@@ -596,12 +602,13 @@ Json calibrate_surrogate(const std::string& name, const std::function<void(Json&
   Json cal = read_json_file((kData / "shape.json").string());
   cal["measured"]["curves"] = "curves.csv";
   cal["measured"]["programme"] = "programme.csv";
-  cal["measured"]["tests"] = {{"100kPa", "train"}, {"300kPa", "train"}, {"200kPa", "validate"}};
+  const auto id = [&](size_t k) { return std::to_string(kpa_series[k]) + "kPa"; };
+  cal["measured"]["tests"] = {{id(0), "train"}, {id(1), "train"}, {id(2), "validate"}};
   edit(cal);
   std::ofstream(d / "cal.json") << cal.dump(1);
   CalibrateOptions opt;
   opt.plots = false;
-  opt.runner = surrogate_runner;
+  opt.runner = runner;
   REQUIRE(run_calibration((d / "cal.json").string(), (d / "out").string(), opt) == 0);
   return read_json_file((d / "out" / "calibration.json").string());
 }
@@ -663,6 +670,74 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
   CHECK(single["rounds"][1]["verdict"] == "none");
 }
 
+TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin contacts where a linear kn is fitted",
+          "[calibrate]") {
+  // the surrogate's data with Hertz-Mindlin contacts (young 3e10); the declared model fits
+  // the friction and a linear law's kn, its ks following at the model's ratio; the Hertz
+  // candidate's young replaces kn. What tells Hertz apart is how the stiffness changes
+  // from 25 to 1600 kPa (fourfold for Hertz), which no single kn follows.
+  static std::vector<double> ks_over_kn;  // of every linear run the calibration asked for
+  ks_over_kn.clear();
+  const Json hertz = {{"model", "hertz_mindlin"}, {"density", 2650}, {"young", 1.35e11}, {"poisson", 0.25},
+                      {"friction", 0.5}, {"restitution", 0.8}};
+  auto truth = [&](Json& m) { m["material"] = hertz, m["material"]["young"] = 3e10; };
+  auto with_hertz = [&](Json& cal) {
+    cal["fit"]["parameters"]["/material/kn"] = {{"bounds", {2e5, 2e7}}, {"start", 2e6}, {"scale", "log"}, {"scales", {"/material/ks"}}};
+    cal["fit"]["max_evaluations"] = 16;
+    Json walls = hertz;
+    walls.erase("density"), walls["friction"] = 0.0;
+    cal["effects"]["hertz_mindlin"] = {{"set", {{"/material", hertz}, {"/wall_material", walls}}}, {"replaces", {"/material/kn"}},
+                                       {"parameters", {{"/material/young", {{"bounds", {1e9, 5e11}}, {"start", 1.35e11}, {"probe", 5e10}, {"scale", "log"}}}}}};
+  };
+  const Json c = calibrate_surrogate("replaces", truth, with_hertz, [](const std::vector<CampaignRun>& runs, const Json& j,
+                                                                   const std::string& dir, const CampaignOptions& o) {
+    for (const CampaignRun& r : runs)
+      if (r.config["material"].contains("kn")) ks_over_kn.push_back(r.config["material"]["ks"].get<double>() / r.config["material"]["kn"].get<double>());
+    return surrogate_runner(runs, j, dir, o);
+  }, {25, 1600, 200});
+  INFO(c["trace"].dump(1));
+  CHECK(c["verdicts"] == Json::array({"hertz_mindlin"}));
+  // the declared kn is fitted, its ks following at model.json's 1.3e6 / 2e6
+  REQUIRE_FALSE(ks_over_kn.empty());
+  for (double r : ks_over_kn) CHECK(r == Approx(0.65).epsilon(1e-12));
+  CHECK(c["declared"]["parameters"].contains("/material/kn"));
+  // the refit: young and the friction, kn left out (its Hertz material has none)
+  const Json& p = c["after"]["parameters"];
+  CHECK_FALSE(p.contains("/material/kn"));
+  CHECK(std::abs(p["/material/young"].get<double>() / 3e10 - 1) <= 0.25);
+  CHECK(std::abs(p["/material/friction"].get<double>() / 0.5 - 1) <= 0.1);
+  CHECK_FALSE(c["after"]["settings"].contains("/material/kn"));
+  const Json& e = c["errors"];
+  // the fitted kn took up the stiffness's level, so the error before is small already
+  // (0.106 here): what remains after is the surrogate's scatter (0.047)
+  CHECK(e["after"]["train"]["overall"].get<double>() < 0.6 * e["before"]["train"]["overall"].get<double>());
+
+  // the reader: replaces names a declared parameter; scales names a number of the model;
+  // a "set" that removes a declared parameter must say it replaces it
+  const fs::path d = scratch("calibrate", "replaces_refused");
+  for (const char* f : {"shape.json", "shape.csv", "shape_programme.csv", "model.json"}) fs::copy(kData / f, d / f);
+  const Json good = read_json_file((d / "shape.json").string());
+  auto refused = [&](const std::function<void(Json&)>& edit, const std::string& path, const std::string& what) {
+    Json cal = good;
+    with_hertz(cal);
+    edit(cal);
+    std::ofstream(d / "bad.json") << cal.dump(1);
+    const CliResult b = granlab_cli({"calibrate", "bad.json", "-o", "out"}, d);
+    CHECK(b.status == 2);
+    CHECK(b.err.find(path) != std::string::npos);
+    CHECK(b.err.find(what) != std::string::npos);
+    CHECK_FALSE(fs::exists(d / "out"));
+  };
+  refused([](Json& cal) { cal["effects"]["hertz_mindlin"]["replaces"] = {"/material/ks"}; },
+          "/effects/hertz_mindlin/replaces/0", "not one");
+  refused([](Json& cal) { cal["effects"]["hertz_mindlin"].erase("replaces"); }, "/effects/hertz_mindlin",
+          "\"replaces\"");
+  refused([](Json& cal) { cal["fit"]["parameters"]["/material/kn"]["scales"] = {"/material/kt"}; },
+          "/fit/parameters/~1material~1kn/scales/0", "names no number");
+  refused([](Json& cal) { cal["effects"]["hertz_mindlin"]["replaces"] = {"/material/kn", "/material/friction"}; },
+          "/effects/hertz_mindlin/replaces", "every declared parameter");
+}
+
 TEST_CASE("a candidate whose change cannot join an effect named before is left out of the next round, and said so",
           "[calibrate]") {
   // a stiffer linear law hidden; the candidates: its kn, and Hertz-Mindlin contacts, whose
@@ -717,9 +792,14 @@ TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the
   // the fit keeps each test's prepared specimen only when it fits the shearing alone
   CHECK_FALSE(calibration::declared_in_shear_stage(def));  // /material/friction
   CalibrationDef shear = def;
-  shear.declared = {PointerParameter{"/stages/3/friction"}};
+  shear.declared.assign(1, PointerParameter{});
+  shear.declared[0].pointer = "/stages/3/friction";
   CHECK(calibration::declared_in_shear_stage(shear));
-  shear.declared.push_back(PointerParameter{"/stages/2/stress"});
+  shear.declared[0].scales = {{"/material/friction", 1.0}};  // it changes the preparation too
+  CHECK_FALSE(calibration::declared_in_shear_stage(shear));
+  shear.declared[0].scales.clear();
+  shear.declared.push_back(shear.declared[0]);
+  shear.declared[1].pointer = "/stages/2/stress";
   CHECK_FALSE(calibration::declared_in_shear_stage(shear));
   // a typo'd key is refused with its path
   cfg["fit"]["max_evaluation"] = 3;
@@ -875,4 +955,12 @@ TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibr
   CHECK(two.rounds == 3);
   CHECK(two.effects.size() == 3);
   CHECK(read_measured(two.curve_files, two.programme_file, two.eps_v_sign).size() == 3);
+  // soft Hertz-Mindlin grains over 25-1600 kPa, the declared kn fitted and its ks following,
+  // Hertz's young in its place (session 30)
+  const CalibrationDef soft = read_calibration((kData / "hertz_soft.json").string());
+  REQUIRE(soft.effects.size() == 3);
+  CHECK(soft.effects[0].name == "hertz_mindlin");
+  CHECK(soft.effects[0].replaces == std::vector<std::string>{"/material/kn"});
+  CHECK(soft.scaled_with.at("/material/kn") == std::vector<std::pair<std::string, double>>{{"/material/ks", 0.65}});
+  CHECK(read_measured(soft.curve_files, soft.programme_file, soft.eps_v_sign).size() == 4);
 }

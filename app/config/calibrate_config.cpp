@@ -36,8 +36,9 @@ void expect_settable(const JsonNode& where, const Json& model, const std::string
     where.fail(text + " names nothing in the model (its parent must be an object of the model)");
 }
 
-PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, bool effect) {
-  n.allow_only({"bounds", "start", "probe", "scale"});
+// `model`: the campaign, with an effect's "set" for an effect's parameter.
+PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, bool effect, const Json& model) {
+  n.allow_only({"bounds", "start", "probe", "scale", "scales"});
   PointerParameter p;
   p.pointer = pointer;
   const JsonNode b = n.at("bounds");
@@ -53,7 +54,28 @@ PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, b
   } else if (n.has("probe")) {
     n.at("probe").fail("only an effect's parameter has a probe");
   }
+  if (n.has("scales")) {
+    const JsonNode sc = n.at("scales");
+    const Json& own = model.at(Json::json_pointer(pointer));
+    if (!own.is_number() || !(own.get<double>() != 0)) sc.fail("a parameter whose value in the model is 0 or not a number scales nothing");
+    for (size_t k = 0; k < sc.expect_array(); ++k) {
+      const JsonNode q = sc.at(k);
+      if (!q.json().is_string()) q.fail("expected a JSON pointer");
+      const std::string text = q.json().get<std::string>();
+      const Json::json_pointer jp = pointer_at(q, text);
+      if (text == pointer) q.fail("a parameter does not scale itself");
+      if (!model.contains(jp) || !model.at(jp).is_number()) q.fail(text + " names no number in the model");
+      p.scales.emplace_back(text, model.at(jp).get<double>() / own.get<double>());
+    }
+  }
   return p;
+}
+
+// Records a parameter's "scales" for test_config; a pointer fitted twice must scale alike.
+void note_scales(const JsonNode& n, const PointerParameter& p, CalibrationDef& d) {
+  if (p.scales.empty()) return;
+  const auto [it, fresh] = d.scaled_with.emplace(p.pointer, p.scales);
+  if (!fresh && it->second != p.scales) n.at("scales").fail("differs from the \"scales\" given to " + p.pointer + " before");
 }
 
 std::vector<std::string> file_list(const JsonNode& n, const fs::path& base) {
@@ -233,7 +255,8 @@ CalibrationDef read_calibration(const std::string& file) {
   for (auto it = ps.json().begin(); it != ps.json().end(); ++it) {
     const JsonNode p(it.value(), ps.child_path(it.key()));
     expect_number_at(p, d.campaign, it.key());
-    d.declared.push_back(read_parameter(p, it.key(), false));
+    d.declared.push_back(read_parameter(p, it.key(), false, d.campaign));
+    note_scales(p, d.declared.back(), d);
   }
   if (d.declared.empty()) ps.fail("expected at least one parameter to fit");
   if (fit.has("objective")) {
@@ -259,7 +282,7 @@ CalibrationDef read_calibration(const std::string& file) {
     es.expect_object();
     for (auto it = es.json().begin(); it != es.json().end(); ++it) {
       const JsonNode e(it.value(), es.child_path(it.key()));
-      e.allow_only({"set", "parameters", "description"});
+      e.allow_only({"set", "parameters", "replaces", "description"});
       EffectDef ef;
       ef.name = it.key();
       if (ef.name == "none" || ef.name == "unexplained") e.fail("\"none\" and \"unexplained\" are verdicts, not effect names");
@@ -279,13 +302,29 @@ CalibrationDef read_calibration(const std::string& file) {
         for (auto p = eps.json().begin(); p != eps.json().end(); ++p) {
           const JsonNode pn(p.value(), eps.child_path(p.key()));
           expect_settable(pn, model, p.key());
-          ef.parameters.push_back(read_parameter(pn, p.key(), true));
+          ef.parameters.push_back(read_parameter(pn, p.key(), true, model));
+          note_scales(pn, ef.parameters.back(), d);
         }
       }
       if (ef.set.empty() && ef.parameters.empty()) e.fail("an effect changes the model: give \"set\" or \"parameters\"");
+      if (e.has("replaces")) {
+        const JsonNode rs = e.at("replaces");
+        const size_t n = rs.expect_array();
+        for (size_t k = 0; k < n; ++k) {
+          const JsonNode r = rs.at(k);
+          if (!r.json().is_string()) r.fail("expected a declared parameter's pointer, a string");
+          const std::string pointer = r.json().get<std::string>();
+          if (std::none_of(d.declared.begin(), d.declared.end(), [&](const PointerParameter& p) { return p.pointer == pointer; }))
+            r.fail("expected a declared parameter's pointer (fit/parameters); " + pointer + " is not one");
+          if (ef.replaces_parameter(pointer)) r.fail("names " + pointer + " twice");
+          ef.replaces.push_back(pointer);
+        }
+        if (ef.replaces.size() == d.declared.size())
+          rs.fail("replaces every declared parameter: at least one is fitted with the effect");
+      }
       for (const PointerParameter& p : d.declared)
-        if (!model.contains(Json::json_pointer(p.pointer)))
-          e.fail("its \"set\" removes the declared parameter " + p.pointer);
+        if (!ef.replaces_parameter(p.pointer) && !model.contains(Json::json_pointer(p.pointer)))
+          e.fail("its \"set\" removes the declared parameter " + p.pointer + " (name it in \"replaces\" if the effect takes its place)");
       try {
         for (const PointerParameter& p : ef.parameters) model[Json::json_pointer(p.pointer)] = p.probe;
         read_run(model);

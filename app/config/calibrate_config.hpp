@@ -68,6 +68,7 @@
 #include "../../calibrate/measured.hpp"
 #include "json_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -80,12 +81,21 @@ struct PointerParameter {
   double lo = 0, hi = 1, start = 0.5;
   double probe = 0;  // effects: the value whose runs measure the sensitivity
   bool log = false;  // "scale": "log": fitted on a logarithmic scale
+  // "scales": model values that follow the parameter, each at its ratio to it in the
+  // model (a linear law's ks with its kn): pointer, ratio
+  std::vector<std::pair<std::string, double>> scales;
 };
 
 struct EffectDef {
   std::string name;
   Json set = Json::object();  // pointer -> value
   std::vector<PointerParameter> parameters;
+  // declared parameters this effect takes the place of (a Hertz material's young where a
+  // linear law's kn is fitted): left out of the model while the effect is on
+  std::vector<std::string> replaces;
+  bool replaces_parameter(const std::string& pointer) const {
+    return std::find(replaces.begin(), replaces.end(), pointer) != replaces.end();
+  }
 };
 
 struct InitialStateDef {
@@ -119,6 +129,8 @@ struct CalibrationDef {
   std::vector<long> fit_seeds;  // default: the campaign's seed
   std::vector<long> noise_seeds = {101, 102};
   std::vector<PointerParameter> declared;
+  // every fitted pointer whose value others follow (its "scales"), declared or an effect's
+  std::map<std::string, std::vector<std::pair<std::string, double>>> scaled_with;
   StressRatio ratio = StressRatio::sigma1_over_sigma3;
   double weight_ratio = 1, weight_eps_v = 1;
   double max_axial_strain = 0.1;
