@@ -236,12 +236,18 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                traced.size());
   const std::vector<FitParameter>& params = m.params;
   Eigen::MatrixXd dcols(r.size(), static_cast<Eigen::Index>(params.size()));
+  // each parameter stepped by a tenth of its bounds, upwards unless that leaves them: by
+  // 0.1 (hi - lo), or on a log scale by the factor (hi / lo)^0.1 (a stiffness). dsteps
+  // holds the step in the parameter's units, or in ln x on a log scale; `span` the bounds'
+  // width in the same units
+  auto unit = [&](size_t k, double x) { return params[k].log ? std::log(x) : x; };
+  auto span = [&](size_t k) { return unit(k, params[k].hi) - unit(k, params[k].lo); };
   std::vector<double> dsteps(params.size());
   for (size_t k = 0; k < params.size(); ++k) {
     Settings s = fitted;
-    const double x = s[first + k].second.get<double>(), range = params[k].hi - params[k].lo;
-    dsteps[k] = x + 0.1 * range <= params[k].hi ? 0.1 * range : -0.1 * range;
-    s[first + k].second = x + dsteps[k];
+    const double x = s[first + k].second.get<double>(), u = unit(k, x), range = span(k);
+    dsteps[k] = u + 0.1 * range <= unit(k, params[k].hi) ? 0.1 * range : -0.1 * range;
+    s[first + k].second = params[k].log ? x * std::exp(dsteps[k]) : x + dsteps[k];
     dcols.col(static_cast<Eigen::Index>(k)) = column(loop_.evaluate(s, def_.train, def_.fit_seeds), base_f);
   }
   std::vector<TraceCandidate> candidates;
@@ -274,8 +280,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   // a refit keeps each fitted parameter inside its bounds: weight w moves it by w step
   WeightBounds wb;
   for (size_t k = 0; k < params.size(); ++k) {
-    const double x = fitted[first + k].second.get<double>();
-    const double a = (params[k].lo - x) / dsteps[k], b = (params[k].hi - x) / dsteps[k];
+    const double u = unit(k, fitted[first + k].second.get<double>());
+    const double a = (unit(k, params[k].lo) - u) / dsteps[k], b = (unit(k, params[k].hi) - u) / dsteps[k];
     wb.emplace_back(std::min(a, b), std::max(a, b));
   }
   const TraceResult tr = trace_residual(r, dcols, wb, candidates);
@@ -299,10 +305,12 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   {
     const Eigen::MatrixXd jtj = dcols.transpose() * dcols;
     const Eigen::MatrixXd cov = jtj.completeOrthogonalDecomposition().pseudoInverse();
-    for (size_t k = 0; k < params.size(); ++k)
-      params_json[params[k].name] = {
-          {"value", m.x[k]},
-          {"uncertainty", std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k])}};
+    for (size_t k = 0; k < params.size(); ++k) {
+      // one standard deviation, in the parameter's units (on a log scale, to first order:
+      // x times that of ln x)
+      const double sigma = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k]);
+      params_json[params[k].name] = {{"value", m.x[k]}, {"uncertainty", params[k].log ? m.x[k] * sigma : sigma}};
+    }
   }
 
   // 4. the traced effect added and the model refitted. The projection is linear, from

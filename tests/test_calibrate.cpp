@@ -676,8 +676,8 @@ TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin cont
   // the friction and a linear law's kn, its ks following at the model's ratio; the Hertz
   // candidate's young replaces kn. What tells Hertz apart is how the stiffness changes
   // from 25 to 1600 kPa (fourfold for Hertz), which no single kn follows.
-  static std::vector<double> ks_over_kn;  // of every linear run the calibration asked for
-  ks_over_kn.clear();
+  static std::vector<double> ks_over_kn, kn_asked;  // of every linear run the calibration asked for
+  ks_over_kn.clear(), kn_asked.clear();
   const Json hertz = {{"model", "hertz_mindlin"}, {"density", 2650}, {"young", 1.35e11}, {"poisson", 0.25},
                       {"friction", 0.5}, {"restitution", 0.8}};
   auto truth = [&](Json& m) { m["material"] = hertz, m["material"]["young"] = 3e10; };
@@ -692,7 +692,10 @@ TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin cont
   const Json c = calibrate_surrogate("replaces", truth, with_hertz, [](const std::vector<CampaignRun>& runs, const Json& j,
                                                                    const std::string& dir, const CampaignOptions& o) {
     for (const CampaignRun& r : runs)
-      if (r.config["material"].contains("kn")) ks_over_kn.push_back(r.config["material"]["ks"].get<double>() / r.config["material"]["kn"].get<double>());
+      if (r.config["material"].contains("kn")) {
+        kn_asked.push_back(r.config["material"]["kn"].get<double>());
+        ks_over_kn.push_back(r.config["material"]["ks"].get<double>() / kn_asked.back());
+      }
     return surrogate_runner(runs, j, dir, o);
   }, {25, 1600, 200});
   INFO(c["trace"].dump(1));
@@ -701,6 +704,10 @@ TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin cont
   REQUIRE_FALSE(ks_over_kn.empty());
   for (double r : ks_over_kn) CHECK(r == Approx(0.65).epsilon(1e-12));
   CHECK(c["declared"]["parameters"].contains("/material/kn"));
+  // its sensitivity is measured a factor (2e7 / 2e5)^0.1 from the fitted kn: on its log scale
+  const double kn = c["declared"]["parameters"]["/material/kn"]["value"];
+  CHECK(std::any_of(kn_asked.begin(), kn_asked.end(), [&](double k) { return k == Approx(kn * std::pow(100.0, 0.1)).epsilon(1e-12); }));
+  CHECK(c["declared"]["parameters"]["/material/kn"]["uncertainty"].get<double>() < 0.2 * kn);
   // the refit: young and the friction, kn left out (its Hertz material has none)
   const Json& p = c["after"]["parameters"];
   CHECK_FALSE(p.contains("/material/kn"));
