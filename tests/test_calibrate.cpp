@@ -51,19 +51,23 @@ fs::path write(const fs::path& dir, const std::string& name, const std::string& 
   return dir / name;
 }
 
-// A hidden-effect set of tests/data/calibration (SET.json with SET.csv, SET_programme.csv
-// and model.json) copied into a scratch folder and calibrated into its cal/; its
+// A hidden-effect set of folder `from` (SET.json with SET.csv, SET_programme.csv and its
+// model file) copied into a scratch folder and calibrated into its cal/; its
 // calibration.json. The folder in `dir`.
-Json calibrate_hidden(const std::string& set, fs::path& dir, bool plots = false) {
+Json calibrate_set(const fs::path& from, const std::string& set, const std::string& model, fs::path& dir, bool plots = false) {
   dir = scratch("calibrate", set);
-  for (const std::string& f : {set + ".json", set + ".csv", set + "_programme.csv", std::string("model.json")})
-    fs::copy(kData / f, dir / f);
+  for (const std::string& f : {set + ".json", set + ".csv", set + "_programme.csv", model}) fs::copy(from / f, dir / f);
   std::vector<std::string> args = {"calibrate", set + ".json", "-o", "cal"};
   if (!plots) args.push_back("--no-plots");
   const CliResult r = granlab_cli(args, dir);
   INFO(r.err);
   REQUIRE(r.status == 0);
   return read_json_file((dir / "cal" / "calibration.json").string());
+}
+
+// The same for a set of tests/data/calibration on model.json.
+Json calibrate_hidden(const std::string& set, fs::path& dir, bool plots = false) {
+  return calibrate_set(kData, set, "model.json", dir, plots);
 }
 
 }  // namespace
@@ -510,6 +514,23 @@ TEST_CASE("a control made with the declared model itself is traced to none", "[c
   CHECK(c["trace"]["verdict"] == "none");
   CHECK(c["after"].is_null());  // nothing added: the errors after are those before
   CHECK(c["stress_ratio_rms"]["validate"]["after"] == c["stress_ratio_rms"]["validate"]["before"]);
+}
+
+TEST_CASE("a control on 1,000 spheres is traced to none and its friction fitted within 10 %", "[calibrate][hidden]") {
+  // examples/calibration/large/control_1000.json: the declared model sheared at friction
+  // 0.45, each test the mean curve of eight packings (seeds 11-18); the model's error that
+  // of its mean over fit seeds 1-3, each test prepared once per seed. At 216 spheres one
+  // packing scatters by more than the friction moves the curves (+62 %, CALIBRATION.md)
+  fs::path d;
+  const Json c = calibrate_set(fs::path(GRANLAB_SOURCE_DIR) / "examples" / "calibration" / "large", "control_1000",
+                               "model_1000.json", d);
+  INFO(c["trace"].dump(1) << "\n" << c["declared"].dump(1));
+  CHECK(c["trace"]["verdict"] == "none");
+  CHECK(c["after"].is_null());
+  const double mu = c["declared"]["parameters"]["/stages/2/friction"]["value"];
+  CHECK(std::abs(mu / 0.45 - 1) <= 0.10);
+  // its uncertainty from the seeds' scatter covers the distance to the truth
+  CHECK(std::abs(mu - 0.45) <= 2 * c["declared"]["parameters"]["/stages/2/friction"]["uncertainty"].get<double>());
 }
 
 namespace {

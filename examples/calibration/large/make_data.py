@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""Makes the measured curves of the large hidden-effect sets (control.json, hertz.json)
-with granlab:
+"""Makes the measured curves of the large hidden-effect sets (control.json, hertz.json,
+hertz_ramp.json, control_1000.json) with granlab:
 
-    python3 examples/calibration/large/make_data.py build/granlab [control|hertz ...]
+    python3 examples/calibration/large/make_data.py build/granlab [control|hertz|hertz_ramp|control_1000 ...]
 
 Each set is model.json with one change the calibration is not told of, on packing seeds
 11-18 (the calibrations fit on others). A laboratory specimen stands for the ensemble of
@@ -19,6 +19,8 @@ core, as a `granlab run` sweep.
               0.8; platens and walls young 2e11 Pa) sheared at friction 0.5; 50, 100, 200,
               400 kPa, every 0.02 % up to 0.4 %, where the contacts' stiffness shows (the
               strain to mobilise them is about 1 / kappa, 1e-4 here), then every 0.1 %
+    control_1000  the control on model_1000.json (1,000 spheres): the ctest case that fits
+              the friction within 10 % ("a control ... on 1,000 spheres")
     hertz_ramp  the hertz set on model_ramp.json: the platens start from rest, their speed
               rising over 0.2 % of axial strain (the full-speed start's transient hides
               the first tenth of a percent)
@@ -41,7 +43,7 @@ def hertz(m):
 
 
 # the model each set edits (model.json unless named here)
-MODEL = {"hertz_ramp": "model_ramp.json"}
+MODEL = {"hertz_ramp": "model_ramp.json", "control_1000": "model_1000.json"}
 
 SETS = {
     "control": (control, [100, 200, 300], [round(0.1 * k, 2) for k in range(1, 51)],
@@ -51,6 +53,7 @@ SETS = {
               "Hertz-Mindlin contacts, grains young 1.35e11 Pa, walls 2e11 Pa, poisson 0.25, restitution 0.8"),
 }
 SETS["hertz_ramp"] = SETS["hertz"]
+SETS["control_1000"] = SETS["control"]
 
 
 def shear_records(macro):
