@@ -68,6 +68,9 @@ void write_trace(std::ostream& h, const Json& t, const std::string& title) {
     << num(t["chi2_mean"], "%.2f") << ", max |r| " << num(t["max_abs"], "%.2f") << " ("
     << (t.value("beyond_noise", false) ? "beyond" : "within") << " the seed-to-seed noise); a refit of the fitted "
     << "parameters could take " << num(t["declared_explained"], "%.2f") << " of it.</p>\n";
+  if (t.value("found_by_projection", false))
+    h << "<p>Within the noise as a whole, but a candidate's columns gather a significant part of it: that candidate "
+         "is refitted, and named only if the refit's gain is beyond the seeds' scatter.</p>\n";
   h << "<table><tr><th>effect</th><th>explained</th><th>uncertainty</th><th>chi2 reduction</th><th>significant</th></tr>\n";
   for (const Json& s : t["ranking"])
     h << "<tr><td>" << html_escaped(s.value("effect", "")) << "</td><td>" << num(s["explained"], "%.3f") << "</td><td>"

@@ -453,7 +453,9 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
       chosen = nullptr;
     }
   }
-  out.verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : "unexplained";
+  // a refit that does not earn its name leaves the residual unexplained, or within the
+  // noise where only the projection had found the candidate
+  out.verdict = chosen ? chosen->name : refits.empty() ? tr.verdict : tr.beyond_noise ? "unexplained" : "none";
   if (chosen) {
     out.after = refits[best].model;
     out.after_json = refits[best].json;
@@ -474,10 +476,11 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s is named\n",
                  refits.size(), out.verdict.c_str());
   if (!refits.empty() && !lowered)
-    std::fprintf(stderr, "granlab calibrate: no refit lowered the fitted model's train error (%.4f; the best refit, %s, %.4f): unexplained\n",
-                 m.train.overall, refits[best].effect->name.c_str(), train_error(refits[best]));
+    std::fprintf(stderr, "granlab calibrate: no refit lowered the fitted model's train error (%.4f; the best refit, %s, %.4f): %s\n",
+                 m.train.overall, refits[best].effect->name.c_str(), train_error(refits[best]), out.verdict.c_str());
 
   Json trace = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
+                {"found_by_projection", tr.found_by_projection},
                 {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", out.verdict},
                 {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
                 {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},

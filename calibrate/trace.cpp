@@ -84,16 +84,18 @@ TraceResult trace_residual(const Eigen::VectorXd& r, const Eigen::MatrixXd& decl
   }
   std::stable_sort(out.ranking.begin(), out.ranking.end(),
                    [](const TraceScore& a, const TraceScore& b) { return a.explained > b.explained; });
-  if (!out.beyond_noise) out.verdict = "none";
-  else if (!out.ranking.empty() && out.ranking.front().significant) out.verdict = out.ranking.front().name;
-  else {
-    out.verdict = "unexplained";
-    for (const TraceScore& s : out.ranking)  // the best significant one, if the top is not
-      if (s.significant) {
-        out.verdict = s.name;
-        break;
-      }
-  }
+  // A significant candidate is named even where the residual as a whole is within the
+  // noise: chi2 over every feature of every test spreads an effect that moves a few of
+  // them over all, while the projection onto its columns gathers it (a reduction of 9 per
+  // column arises by chance with p = 0.003 for one column). The refit and its gain over
+  // the seeds then decide, as for any named candidate.
+  out.verdict = out.beyond_noise ? "unexplained" : "none";
+  for (const TraceScore& s : out.ranking)  // the best significant one
+    if (s.significant) {
+      out.verdict = s.name;
+      out.found_by_projection = !out.beyond_noise;
+      break;
+    }
   return out;
 }
 

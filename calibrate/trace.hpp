@@ -49,10 +49,12 @@ struct TraceScore {
 struct TraceResult {
   double chi2_mean = 0;        // mean r^2
   double max_abs = 0;          // max |r_i|
-  bool beyond_noise = false;
+  bool beyond_noise = false;    // chi2_mean > 2 or max_abs > 3: the residual as a whole
+  bool found_by_projection = false;  // a candidate significant where the whole is within the noise
   double declared_explained = 0;  // fraction of |r|^2 a refit of the declared parameters could take
   std::vector<TraceScore> ranking;  // largest explained first
-  std::string verdict;              // "none", "unexplained" or a candidate's name
+  // the best significant candidate's name; else "unexplained" (beyond the noise) or "none"
+  std::string verdict;
 };
 
 // The bounds of the declared columns' weights: [lo, hi] per column (lo <= 0 <= hi).
