@@ -306,7 +306,16 @@ TEST_CASE("the trace names a planted effect, none for noise, unexplained for wha
   CHECK(planted.ranking.front().name == "A");
   CHECK(planted.ranking.front().explained > 0.9);
   CHECK(planted.ranking.front().coefficients[0] == Approx(2.5).margin(0.1));
-  CHECK(trace_residual(noise, declared, bounds, cands).verdict == "none");
+  const TraceResult quiet = trace_residual(noise, declared, bounds, cands);
+  CHECK(quiet.verdict == "none");
+  CHECK_FALSE(quiet.found_by_projection);
+  // a weak effect: the residual as a whole within the noise (mean r^2 about 1.3, no entry
+  // past 3), its projection onto A's column a chi2 reduction of about 24: A is named
+  const TraceResult weak = trace_residual(0.45 * a.col(0) + noise, declared, bounds, cands);
+  INFO("chi2 mean " << weak.chi2_mean << ", max " << weak.max_abs << ", A's reduction " << weak.ranking.front().reduction);
+  CHECK_FALSE(weak.beyond_noise);
+  CHECK(weak.verdict == "A");
+  CHECK(weak.found_by_projection);
   const TraceResult other = trace_residual(orthogonal + noise, declared, bounds, cands);
   CHECK(other.beyond_noise);
   CHECK(other.verdict == "unexplained");
@@ -762,6 +771,8 @@ TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin cont
           "\"replaces\"");
   refused([](Json& cal) { cal["fit"]["parameters"]["/material/kn"]["scales"] = {"/material/kt"}; },
           "/fit/parameters/~1material~1kn/scales/0", "names no number");
+  refused([](Json& cal) { cal["effects"]["rolling_resistance"]["parameters"]["/material/rolling_friction"]["scales"] = {"/material/ks"}; },
+          "/effects/rolling_resistance/parameters/~1material~1rolling_friction/scales", "scales nothing");
   refused([](Json& cal) { cal["effects"]["hertz_mindlin"]["replaces"] = {"/material/kn", "/material/friction"}; },
           "/effects/hertz_mindlin/replaces", "every declared parameter");
 }

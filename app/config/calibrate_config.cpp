@@ -56,8 +56,10 @@ PointerParameter read_parameter(const JsonNode& n, const std::string& pointer, b
   }
   if (n.has("scales")) {
     const JsonNode sc = n.at("scales");
-    const Json& own = model.at(Json::json_pointer(pointer));
-    if (!own.is_number() || !(own.get<double>() != 0)) sc.fail("a parameter whose value in the model is 0 or not a number scales nothing");
+    const Json::json_pointer at(pointer);
+    if (!model.contains(at) || !model.at(at).is_number() || !(model.at(at).get<double>() != 0))
+      sc.fail("a parameter whose value in the model is missing, 0 or not a number scales nothing (the ratios are taken there)");
+    const Json& own = model.at(at);
     for (size_t k = 0; k < sc.expect_array(); ++k) {
       const JsonNode q = sc.at(k);
       if (!q.json().is_string()) q.fail("expected a JSON pointer");
