@@ -1002,4 +1002,11 @@ TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibr
   CHECK(soft.effects[0].replaces == std::vector<std::string>{"/material/kn"});
   CHECK(soft.scaled_with.at("/material/kn") == std::vector<std::pair<std::string, double>>{{"/material/ks", 0.65}});
   CHECK(read_measured(soft.curve_files, soft.programme_file, soft.eps_v_sign).size() == 4);
+  // the same on 1,000 spheres, each test the mean of eight packings (session 30)
+  const CalibrationDef soft1000 = read_calibration((dir / "hertz_soft_1000.json").string());
+  CHECK(soft1000.fit_seeds.size() == 3);
+  CHECK(soft1000.effects[0].replaces == std::vector<std::string>{"/material/kn"});
+  const auto s1000 = read_measured(soft1000.curve_files, soft1000.programme_file, soft1000.eps_v_sign);
+  REQUIRE(s1000.size() == 4);
+  CHECK(s1000.at("hertz_soft_1000_1600kPa").curve.size() == 67);  // the hertz set's strains
 }

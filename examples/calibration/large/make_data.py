@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Makes the measured curves of the large hidden-effect sets (control.json, hertz.json,
-hertz_ramp.json, control_1000.json) with granlab:
+hertz_ramp.json, control_1000.json, hertz_soft_1000.json) with granlab:
 
-    python3 examples/calibration/large/make_data.py build/granlab [control|hertz|hertz_ramp|control_1000 ...]
+    python3 examples/calibration/large/make_data.py build/granlab [SET ...]
 
 Each set is model.json with one change the calibration is not told of, on packing seeds
 11-18 (the calibrations fit on others). A laboratory specimen stands for the ensemble of
@@ -21,6 +21,9 @@ core, as a `granlab run` sweep.
               strain to mobilise them is about 1 / kappa, 1e-4 here), then every 0.1 %
     control_1000  the control on model_1000.json (1,000 spheres): the ctest case that fits
               the friction within 10 % ("a control ... on 1,000 spheres")
+    hertz_soft_1000  soft Hertz-Mindlin grains (young 6e9 Pa: kappa 4e3 at 25 kPa to 170 at
+              1600 kPa, where the curves depend on the stiffness) on model_1000.json; 25,
+              100, 200, 1600 kPa, on the hertz set's strains (hertz_soft_1000.json)
     hertz_ramp  the hertz set on model_ramp.json: the platens start from rest, their speed
               rising over 0.2 % of axial strain (the full-speed start's transient hides
               the first tenth of a percent)
@@ -33,6 +36,11 @@ HERTZ = {"model": "hertz_mindlin", "density": 2650, "young": 1.35e11, "poisson":
 HERTZ_WALLS = {"model": "hertz_mindlin", "young": 2.0e11, "poisson": 0.25, "friction": 0.0, "restitution": 0.8}
 
 
+def hertz_soft(m):
+    m["material"] = dict(HERTZ, young=6.0e9)
+    m["wall_material"] = dict(HERTZ_WALLS)
+
+
 def control(m):
     m["stages"][2]["friction"] = 0.45
 
@@ -43,7 +51,7 @@ def hertz(m):
 
 
 # the model each set edits (model.json unless named here)
-MODEL = {"hertz_ramp": "model_ramp.json", "control_1000": "model_1000.json"}
+MODEL = {"hertz_ramp": "model_ramp.json", "control_1000": "model_1000.json", "hertz_soft_1000": "model_1000.json"}
 
 SETS = {
     "control": (control, [100, 200, 300], [round(0.1 * k, 2) for k in range(1, 51)],
@@ -54,6 +62,9 @@ SETS = {
 }
 SETS["hertz_ramp"] = SETS["hertz"]
 SETS["control_1000"] = SETS["control"]
+SETS["hertz_soft_1000"] = (hertz_soft, [25, 100, 200, 1600], SETS["hertz"][2],
+                           "Hertz-Mindlin contacts of soft grains, young 6e9 Pa, walls 2e11 Pa, poisson 0.25, "
+                           "restitution 0.8")
 
 
 def shear_records(macro):
