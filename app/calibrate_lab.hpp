@@ -244,6 +244,26 @@ class Loop {
     }
   }
 
+  // The error of the mean model curve over the seeds at `seeds` (indices into the
+  // evaluation's seeds), RMS of the combined errors over the tests, as `evaluate` reads it
+  // on all of them; inf where one of those runs failed.
+  double subset_error(const Evaluation& e, const std::vector<size_t>& seeds) const {
+    double sum = 0;
+    for (const auto& [t, runs] : e.runs) {
+      std::vector<const TriaxialCurve*> curves;
+      for (size_t j : seeds) {
+        if (j >= runs.size() || !runs[j]) return INFINITY;
+        curves.push_back(&runs[j]->curve);
+      }
+      if (curves.empty()) return INFINITY;
+      const double c = curve_error(curves, data_.at(t).curve, def_.max_axial_strain, def_.ratio)
+                           .combined(def_.weight_ratio, def_.weight_eps_v);
+      if (!std::isfinite(c)) return INFINITY;
+      sum += c * c;
+    }
+    return e.runs.empty() ? INFINITY : std::sqrt(sum / static_cast<double>(e.runs.size()));
+  }
+
   // Fits `params` (applied after `fixed`) to the train tests; prints a line per evaluation.
   Evaluation fit(const std::string& label, const Settings& fixed, const std::vector<FitParameter>& params,
                  FitOptions opt, FitResult* result) {

@@ -112,9 +112,9 @@ void write_trace(std::ostream& h, const Json& t, const std::string& title) {
   }
   const Json& g = t.value("gain_over_seeds", Json(nullptr));
   if (g.is_object() && !g.value("beyond_noise", true))
-    h << "<p>The refit lowered the train error, but not beyond the seeds' scatter: on " << g["seeds"].size()
-      << " packing seeds its mean gain is " << num(g["margin"], "%.4f") << ", its standard error " << num(g["margin_noise"], "%.4f")
-      << " (twice that is needed), so no effect is named.</p>\n";
+    h << "<p>The refit lowered the train error, but not beyond the seeds' scatter: its gain ("
+      << html_escaped(g.value("test", "per seed")) << ") is " << num(g["margin"], "%.4f") << ", its standard error "
+      << num(g["margin_noise"], "%.4f") << " (twice that is needed), so no effect is named.</p>\n";
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
     for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";

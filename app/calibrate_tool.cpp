@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <fstream>
 #include <optional>
+#include <tuple>
 
 namespace granlab {
 
@@ -393,6 +394,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   for (size_t k = 1; k < refits.size(); ++k)
     if (train_error(refits[k]) < train_error(refits[best])) best = k;
   std::map<size_t, std::vector<double>> over_seeds;
+  std::map<size_t, Evaluation> over_seeds_eval;
   Json choice_json = nullptr;
   if (lowering.size() == 1) best = lowering.front();
   if (lowering.size() > 1) {
@@ -400,7 +402,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                  lowering.size(), seeds_.size());
     std::vector<std::vector<double>> errs;
     for (size_t k : lowering) {
-      errs.push_back(loop_.seed_errors(loop_.evaluate(refits[k].model.train.settings, def_.train, seeds_)));
+      over_seeds_eval.emplace(k, loop_.evaluate(refits[k].model.train.settings, def_.train, seeds_));
+      errs.push_back(loop_.seed_errors(over_seeds_eval.at(k)));
       over_seeds[k] = errs.back();
     }
     const RefitChoice ch = choose_refit(errs);
@@ -426,30 +429,67 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                    refits[best].effect->name.c_str(), alike_after.dump().c_str());
   }
   const EffectDef* chosen = lowered ? refits[best].effect : nullptr;
-  // The refit named must lower the error beyond the seeds' scatter: with a parameter more,
-  // a refit on the fit seeds always does a little better. Its point and the fitted
-  // model's on the fit and noise seeds, the mean paired gain per seed beyond twice its
-  // standard error (with one seed: any gain); otherwise the effect is not named and the
-  // residual stays unexplained.
+  // The refit named must lower the error beyond the seeds' scatter, on packings neither
+  // fit saw: with a parameter more, a refit on the fit seeds always does a little better.
+  // Its point and the fitted model's are run on the fit and noise seeds. The gain is the
+  // error of the mean curve over the noise seeds (held out), the fitted model's minus the
+  // refit's, and it must exceed twice its jackknife standard error over those seeds: the
+  // error the calibration reports is a mean curve's, and a single packing's error adds that
+  // packing's scatter to both sides (at 1,000 spheres it was as large as the gain). With
+  // fewer than two noise seeds: the mean paired gain per seed over all the seeds (with one
+  // seed, any gain). Otherwise the effect is not named and the residual stays unexplained.
   Json gain_json = nullptr;
   if (chosen) {
     const std::vector<double> from = loop_.seed_errors(noisy);
-    if (!over_seeds.count(best))
-      over_seeds[best] = loop_.seed_errors(loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_));
-    const auto [gain, gain_noise] = paired_margin(from, over_seeds[best]);
+    std::optional<Evaluation> refit_eval;
+    if (!over_seeds.count(best)) {
+      refit_eval = loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_);
+      over_seeds[best] = loop_.seed_errors(*refit_eval);
+    } else {
+      refit_eval = over_seeds_eval.at(best);
+    }
+    const size_t first_held = def_.fit_seeds.size();
+    const size_t held = seeds_.size() - first_held;
+    const bool held_out = held >= 2;
+    double gain = 0, gain_noise = 0;
+    Json held_json = nullptr;
+    if (held_out) {
+      auto indices = [&](const std::vector<size_t>& sub) {
+        std::vector<size_t> j;
+        for (size_t k : sub) j.push_back(first_held + k);
+        return j;
+      };
+      std::tie(gain, gain_noise) = jackknife(held, [&](const std::vector<size_t>& sub) {
+        const double a = loop_.subset_error(noisy, indices(sub)), b = loop_.subset_error(*refit_eval, indices(sub));
+        return std::isfinite(a) ? a - b : INFINITY;
+      });
+      std::vector<size_t> all(held);
+      for (size_t k = 0; k < held; ++k) all[k] = k;
+      const double eb = loop_.subset_error(noisy, indices(all)), ea = loop_.subset_error(*refit_eval, indices(all));
+      held_json = {{"seeds", def_.noise_seeds}, {"error_before", std::isfinite(eb) ? Json(eb) : Json(nullptr)},
+                   {"error_after", std::isfinite(ea) ? Json(ea) : Json(nullptr)}};
+    } else {
+      std::tie(gain, gain_noise) = paired_margin(from, over_seeds[best]);
+    }
     const bool beyond = gain > 2 * gain_noise && gain > 0;
     auto finite = [](const std::vector<double>& v) {
       Json j = Json::array();
       for (double x : v) j.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
       return j;
     };
-    gain_json = {{"seeds", seeds_}, {"errors_before", finite(from)}, {"errors_after", finite(over_seeds[best])},
+    const auto [per_seed, per_seed_noise] = paired_margin(from, over_seeds[best]);
+    gain_json = {{"test", held_out ? "the mean curve over the held-out noise seeds, its standard error by the jackknife over them"
+                                   : "the mean paired gain per seed over the fit and noise seeds"},
+                 {"seeds", seeds_}, {"errors_before", finite(from)}, {"errors_after", finite(over_seeds[best])},
+                 {"per_seed_margin", std::isfinite(per_seed) ? Json(per_seed) : Json(nullptr)},
+                 {"per_seed_margin_noise", per_seed_noise}, {"held_out", held_json},
                  {"margin", std::isfinite(gain) ? Json(gain) : Json(nullptr)}, {"margin_noise", gain_noise},
                  {"beyond_noise", beyond}};
     if (!beyond) {
       std::fprintf(stderr, "granlab calibrate: the refit with %s lowers the train error (%.4f -> %.4f) but not beyond the "
-                   "seeds' scatter (its mean gain over %zu seeds %.4f, the standard error %.4f): not named\n",
-                   chosen->name.c_str(), m.train.overall, train_error(refits[best]), seeds_.size(), gain, gain_noise);
+                   "seeds' scatter (its gain %s %.4f, the standard error %.4f): not named\n",
+                   chosen->name.c_str(), m.train.overall, train_error(refits[best]),
+                   held_out ? "on the held-out seeds' mean curve" : "per seed", gain, gain_noise);
       chosen = nullptr;
     }
   }

@@ -114,6 +114,26 @@ std::pair<double, double> paired_margin(const std::vector<double>& a, const std:
   return {mean, se};
 }
 
+std::pair<double, double> jackknife(size_t n, const std::function<double(const std::vector<size_t>&)>& of) {
+  std::vector<size_t> all(n);
+  for (size_t j = 0; j < n; ++j) all[j] = j;
+  const double theta = of(all);
+  if (n < 2 || !std::isfinite(theta)) return {theta, 0.0};
+  std::vector<double> left(n);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<size_t> rest;
+    for (size_t j = 0; j < n; ++j)
+      if (j != i) rest.push_back(j);
+    left[i] = of(rest);
+  }
+  double mean = 0;
+  for (double v : left) mean += v;
+  mean /= static_cast<double>(n);
+  double ss = 0;
+  for (double v : left) ss += (v - mean) * (v - mean);
+  const double se = std::sqrt(ss * static_cast<double>(n - 1) / static_cast<double>(n));
+  return {theta, std::isfinite(se) ? se : INFINITY};
+}
 
 RefitChoice choose_refit(const std::vector<std::vector<double>>& errors) {
   RefitChoice c;

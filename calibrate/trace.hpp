@@ -26,6 +26,7 @@
 #include <Eigen/Dense>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -92,5 +93,14 @@ RefitChoice choose_refit(const std::vector<std::vector<double>>& errors);
 // The mean of the paired differences a_s - b_s over the seeds and its standard error (0
 // with one seed); a failed run of a (inf) counts as beyond any margin.
 std::pair<double, double> paired_margin(const std::vector<double>& a, const std::vector<double>& b);
+
+// A statistic of n packing seeds and its standard error by the delete-one jackknife:
+// theta = of(all n), theta_i = of(all but seed i), SE^2 = (n - 1) / n sum (theta_i -
+// mean theta_i)^2 (0 with one seed). `of` is handed the indices of the seeds it is read
+// on. For the mean of per-seed values the jackknife SE is the classical s / sqrt(n)
+// exactly; for a refit's gain on the mean curve over held-out seeds it carries the seeds'
+// scatter through the curve error without the bias a single packing's noise puts into the
+// error of that packing alone. A non-finite theta keeps SE 0 (a failed run decides).
+std::pair<double, double> jackknife(size_t n, const std::function<double(const std::vector<size_t>&)>& of);
 
 }  // namespace granlab

@@ -365,6 +365,36 @@ TEST_CASE("between alike refits, a lower error within the seeds' scatter leaves 
   CHECK(choose_refit({{0.20, 0.22}, {0.10, INFINITY}}).chosen == 0);
 }
 
+TEST_CASE("the jackknife over seeds: the classical standard error for a mean, and read by hand on a curve's error", "[calibrate]") {
+  // the mean of the per-seed values 0.05, 0.01, 0.03: the jackknife's SE is sd / sqrt 3
+  // exactly, the paired margin's
+  const std::vector<double> d = {0.05, 0.01, 0.03};
+  auto mean_of = [&](const std::vector<size_t>& sub) {
+    double s = 0;
+    for (size_t j : sub) s += d[j];
+    return s / static_cast<double>(sub.size());
+  };
+  const auto [m, se] = jackknife(3, mean_of);
+  CHECK(m == Approx(0.03).margin(1e-12));
+  CHECK(se == Approx(0.02 / std::sqrt(3.0)).epsilon(1e-9));
+  // the error of a mean curve is no mean of per-seed errors: offsets -1, 1, 3 from the
+  // measured curve give the mean curve's error |1|, and left out one at a time |2|, |1|,
+  // |0|: SE^2 = 2/3 (1 + 0 + 1), where the per-seed errors 1, 1, 3 would say 5/3 +- 0.667
+  const std::vector<double> x = {-1, 1, 3};
+  const auto [e, e_se] = jackknife(3, [&](const std::vector<size_t>& sub) {
+    double s = 0;
+    for (size_t j : sub) s += x[j];
+    return std::abs(s / static_cast<double>(sub.size()));
+  });
+  CHECK(e == Approx(1.0).margin(1e-12));
+  CHECK(e_se == Approx(std::sqrt(4.0 / 3.0)).epsilon(1e-12));
+  // one seed: no scatter to measure; a failed run decides and no SE is made of it
+  CHECK(jackknife(1, mean_of).second == 0);
+  const auto [failed, failed_se] = jackknife(3, [](const std::vector<size_t>&) { return INFINITY; });
+  CHECK(std::isinf(failed));
+  CHECK(failed_se == 0);
+}
+
 TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibrate]") {
   const std::vector<FitParameter> p = {{"x", 0, 1, 0.5}, {"y", -2, 2, 0}};
   FitOptions o;
