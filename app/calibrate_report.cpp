@@ -111,10 +111,17 @@ void write_trace(std::ostream& h, const Json& t, const std::string& title) {
         << html_escaped(t.value("projection_top", "?")) << ").</p>\n";
   }
   const Json& g = t.value("gain_over_seeds", Json(nullptr));
-  if (g.is_object() && !g.value("beyond_noise", true))
-    h << "<p>The refit lowered the train error, but not beyond the seeds' scatter: its gain ("
-      << html_escaped(g.value("test", "per seed")) << ") is " << num(g["margin"], "%.4f") << ", its standard error "
-      << num(g["margin_noise"], "%.4f") << " (twice that is needed), so no effect is named.</p>\n";
+  if (g.is_object()) {
+    const bool beyond = g.value("beyond_noise", true);
+    h << "<p>" << (beyond ? "The refit's gain is beyond the seeds' scatter" : "The refit lowered the train error, but not beyond the seeds' scatter")
+      << ": its gain (" << html_escaped(g.value("test", "per seed")) << ") is " << num(g["margin"], "%.4f")
+      << ", its standard error " << num(g["margin_noise"], "%.4f") << " (twice that is needed)";
+    const Json& held = g.value("held_out", Json(nullptr));
+    if (held.is_object())
+      h << "; on the held-out seeds' mean curve the train tests' error goes " << num(held["error_before"], "%.4f") << " -> "
+        << num(held["error_after"], "%.4f") << " (packings neither fit saw)";
+    h << (beyond ? ".</p>\n" : ", so no effect is named.</p>\n");
+  }
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
     for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";

@@ -698,12 +698,16 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
   // round 2's model starts where round 1's refit ended, and each round lowers the error
   CHECK(rounds[1]["train_error"]["before"] == rounds[0]["train_error"]["after"]);
   for (size_t k = 0; k < 2; ++k) CHECK(rounds[k]["train_error"]["after"].get<double>() < rounds[k]["train_error"]["before"].get<double>());
-  // and beyond the seeds' scatter: the gain on each of the fit and noise seeds
+  // and beyond the seeds' scatter: the gain on the mean curve over the noise seeds, which
+  // neither fit saw (the fit seed 5 is run too, for the per-seed gain written beside it)
   for (const Json* t : {&c["trace"], &rounds[1]["trace"]}) {
     const Json& g = (*t)["gain_over_seeds"];
     CHECK(g["beyond_noise"] == true);
     CHECK(g["seeds"] == Json::array({5, 6, 7}));
+    CHECK(g["held_out"]["seeds"] == Json::array({6, 7}));
     CHECK(g["margin"].get<double>() > 2 * g["margin_noise"].get<double>());
+    CHECK(g["margin"].get<double>() ==
+          Approx(g["held_out"]["error_before"].get<double>() - g["held_out"]["error_after"].get<double>()).epsilon(1e-12));
   }
   // the final model holds both effects and every parameter near the truth
   const Json& p = c["after"]["parameters"];
