@@ -168,9 +168,11 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     std::string with;
     for (const Json& e : r.value("verdicts", Json::array({r["after"].value("effect", "")})))
       with += (with.empty() ? "" : " and ") + html_escaped(e.get<std::string>());
-    h << "<table><tr><th>with " << with << "</th><th>value</th></tr>\n";
+    h << "<table><tr><th>with " << with << "</th><th>value</th><th>uncertainty</th></tr>\n";
+    const Json& u = r["after"].value("uncertainty", Json::object());
     for (const auto& [k, v] : r["after"]["parameters"].items())
-      h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td></tr>\n";
+      h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td><td>" << (u.contains(k) ? num(u[k]) : "-")
+        << "</td></tr>\n";
     h << "</table>\n";
   }
   h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";

@@ -115,6 +115,83 @@ class Tracer {
     return v;
   }
 
+  // The seed-to-seed standard deviation of each feature over an evaluation's seeds (the
+  // fit and noise seeds), pooled over the train tests, at least the feature's floor.
+  std::vector<double> feature_sigma(const Evaluation& e) const {
+    const int nf = kFeatureCount;
+    std::vector<double> var(nf, 0.0);
+    std::vector<int> var_n(nf, 0);
+    for (const std::string& t : def_.train) {
+      std::vector<std::vector<double>> per_seed;
+      for (const auto& r : e.runs.at(t)) per_seed.push_back(features_of(r, data_.at(t).curve, compared_strain(t)));
+      for (int f = 0; f < nf; ++f) {
+        double s = 0, s2 = 0;
+        int n = 0;
+        for (const auto& v : per_seed)
+          if (std::isfinite(v[f])) s += v[f], s2 += v[f] * v[f], ++n;
+        // (at least 0: seeds that agree to the last bit, a peak at the same measured strain,
+        // would round it below)
+        if (n >= 2) var[f] += std::max(0.0, (s2 - s * s / n) / (n - 1)), ++var_n[f];
+      }
+    }
+    std::vector<double> sigma(nf);
+    for (int f = 0; f < nf; ++f) sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f));
+    return sigma;
+  }
+  // measured minus the model's mean over S seeds: the noise of one realisation (the
+  // specimen tested) plus that of the mean, in units of sigma
+  double spread() const { return std::sqrt(1 + 1.0 / static_cast<double>(seeds_.size())); }
+  // The change of the fit seeds' mean features from `from` to evaluation `a`, in the
+  // residual's units (0 where a feature is missing).
+  Eigen::VectorXd column(const Evaluation& a, const std::vector<std::vector<double>>& from, const std::vector<double>& sigma) const {
+    const std::vector<std::vector<double>> fa = features_at(a);
+    const size_t nt = def_.train.size();
+    const int nf = kFeatureCount;
+    Eigen::VectorXd c(static_cast<Eigen::Index>(nt * nf));
+    for (size_t i = 0; i < nt; ++i)
+      for (int f = 0; f < nf; ++f) {
+        const double d = fa[i][f] - from[i][f];
+        c[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread()) : 0.0;
+      }
+    return c;
+  }
+  static double unit(const FitParameter& p, double x) { return p.log ? std::log(x) : x; }
+  // The sensitivities of the features to `params` (at `fitted`, from index `first` on): each
+  // parameter stepped by a tenth of its bounds, upwards unless that leaves them: by 0.1
+  // (hi - lo), or on a log scale by the factor (hi / lo)^0.1 (a stiffness), and run on the
+  // fit seeds; `base` the fit seeds' mean features at `fitted`. dsteps receives the step in
+  // the parameter's units, or in ln x on a log scale.
+  Eigen::MatrixXd parameter_columns(const Settings& fitted, size_t first, const std::vector<FitParameter>& params,
+                                    const std::vector<std::vector<double>>& base, const std::vector<double>& sigma,
+                                    std::vector<double>* dsteps) {
+    Eigen::MatrixXd dcols(static_cast<Eigen::Index>(def_.train.size() * kFeatureCount), static_cast<Eigen::Index>(params.size()));
+    dsteps->assign(params.size(), 0.0);
+    for (size_t k = 0; k < params.size(); ++k) {
+      Settings s = fitted;
+      const double x = s[first + k].second.get<double>(), u = unit(params[k], x);
+      const double range = unit(params[k], params[k].hi) - unit(params[k], params[k].lo);
+      (*dsteps)[k] = u + 0.1 * range <= unit(params[k], params[k].hi) ? 0.1 * range : -0.1 * range;
+      s[first + k].second = params[k].log ? x * std::exp((*dsteps)[k]) : x + (*dsteps)[k];
+      dcols.col(static_cast<Eigen::Index>(k)) = column(loop_.evaluate(s, def_.train, def_.fit_seeds), base, sigma);
+    }
+    return dcols;
+  }
+  // The uncertainty of fitted parameters at `x`: (J^T J)^-1 in noise units, per unit step
+  // (column_sigma).
+  static Json parameter_uncertainty(const Eigen::MatrixXd& dcols, const std::vector<FitParameter>& params,
+                                    const std::vector<double>& x, const std::vector<double>& dsteps) {
+    Json out = Json::object();
+    const std::vector<double> per_step = column_sigma(dcols);
+    for (size_t k = 0; k < params.size(); ++k) {
+      // one standard deviation, in the parameter's units (on a log scale, to first order:
+      // x times that of ln x); null where the data do not resolve the parameter
+      const double sigma = per_step[k] * std::abs(dsteps[k]);
+      const double u = params[k].log ? x[k] * sigma : sigma;
+      out[params[k].name] = {{"value", x[k]}, {"uncertainty", std::isfinite(u) ? Json(u) : Json(nullptr)}};
+    }
+    return out;
+  }
+
   const CalibrationDef& def_;
   const std::map<std::string, MeasuredTest>& data_;
   Laboratory& lab_;
@@ -134,31 +211,15 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   const size_t nt = def_.train.size();
   const int nf = kFeatureCount;
   std::vector<std::vector<double>> meas(nt), model(nt);
-  std::vector<double> var(nf, 0.0);
-  std::vector<int> var_n(nf, 0);
   for (size_t i = 0; i < nt; ++i) {
     const std::string& t = def_.train[i];
     meas[i] = feature_vector(curve_features(data_.at(t).curve, compared_strain(t)));
-    std::vector<std::vector<double>> per_seed;
-    for (const auto& r : noisy.runs.at(t)) per_seed.push_back(features_of(r, data_.at(t).curve, compared_strain(t)));
-    model[i].assign(nf, 0.0);
-    for (int f = 0; f < nf; ++f) {
-      double s = 0, s2 = 0;
-      int n = 0;
-      for (const auto& v : per_seed)
-        if (std::isfinite(v[f])) s += v[f], s2 += v[f] * v[f], ++n;
-      model[i][f] = n ? s / n : NAN;
-      // (at least 0: seeds that agree to the last bit, a peak at the same measured strain,
-      // would round it below)
-      if (n >= 2) var[f] += std::max(0.0, (s2 - s * s / n) / (n - 1)), ++var_n[f];
-    }
+    model[i] = mean_features(noisy.runs.at(t), seeds_.size(), data_.at(t).curve, compared_strain(t));
   }
-  std::vector<double> sigma(nf);  // the seed-to-seed standard deviation of each feature
-  for (int f = 0; f < nf; ++f)
-    sigma[f] = std::max(var_n[f] ? std::sqrt(var[f] / var_n[f]) : 0.0, noise_floor(f));
+  const std::vector<double> sigma = feature_sigma(noisy);  // the seed-to-seed standard deviation of each feature
   // measured minus the model's mean over S seeds: the noise of one realisation (the
   // specimen tested) plus that of the mean
-  const double spread = std::sqrt(1 + 1.0 / static_cast<double>(seeds_.size()));
+  const double spread = this->spread();
   Eigen::VectorXd r(static_cast<Eigen::Index>(nt * nf));
   Json features = Json::object();
   for (size_t i = 0; i < nt; ++i) {
@@ -187,16 +248,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
 
   // 3. trace: sensitivities on the fit seeds (their mean features), in the residual's units
   const std::vector<std::vector<double>> base_f = features_at(noisy);
-  auto column = [&](const Evaluation& a, const std::vector<std::vector<double>>& from) {
-    const std::vector<std::vector<double>> fa = features_at(a);
-    Eigen::VectorXd c(r.size());
-    for (size_t i = 0; i < nt; ++i)
-      for (int f = 0; f < nf; ++f) {
-        const double d = fa[i][f] - from[i][f];
-        c[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
-      }
-    return c;
-  };
+  auto column = [&](const Evaluation& a, const std::vector<std::vector<double>>& from) { return this->column(a, from, sigma); };
   // a candidate's model: the named effects, its own switch, the fitted parameters, then its
   // own parameters at their start (less the declared parameters it replaces)
   auto switched_on = [&](const EffectDef& e) {
@@ -236,21 +288,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   std::fprintf(stderr, "granlab calibrate: sensitivities of the fitted parameters and of %zu candidate effect(s)\n",
                traced.size());
   const std::vector<FitParameter>& params = m.params;
-  Eigen::MatrixXd dcols(r.size(), static_cast<Eigen::Index>(params.size()));
-  // each parameter stepped by a tenth of its bounds, upwards unless that leaves them: by
-  // 0.1 (hi - lo), or on a log scale by the factor (hi / lo)^0.1 (a stiffness). dsteps
-  // holds the step in the parameter's units, or in ln x on a log scale; `span` the bounds'
-  // width in the same units
-  auto unit = [&](size_t k, double x) { return params[k].log ? std::log(x) : x; };
-  auto span = [&](size_t k) { return unit(k, params[k].hi) - unit(k, params[k].lo); };
-  std::vector<double> dsteps(params.size());
-  for (size_t k = 0; k < params.size(); ++k) {
-    Settings s = fitted;
-    const double x = s[first + k].second.get<double>(), u = unit(k, x), range = span(k);
-    dsteps[k] = u + 0.1 * range <= unit(k, params[k].hi) ? 0.1 * range : -0.1 * range;
-    s[first + k].second = params[k].log ? x * std::exp(dsteps[k]) : x + dsteps[k];
-    dcols.col(static_cast<Eigen::Index>(k)) = column(loop_.evaluate(s, def_.train, def_.fit_seeds), base_f);
-  }
+  std::vector<double> dsteps;
+  const Eigen::MatrixXd dcols = parameter_columns(fitted, first, params, base_f, sigma, &dsteps);
   std::vector<TraceCandidate> candidates;
   Json probes = Json::object();
   for (const EffectDef* e : traced) {
@@ -281,8 +320,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   // a refit keeps each fitted parameter inside its bounds: weight w moves it by w step
   WeightBounds wb;
   for (size_t k = 0; k < params.size(); ++k) {
-    const double u = unit(k, fitted[first + k].second.get<double>());
-    const double a = (unit(k, params[k].lo) - u) / dsteps[k], b = (unit(k, params[k].hi) - u) / dsteps[k];
+    const double u = unit(params[k], fitted[first + k].second.get<double>());
+    const double a = (unit(params[k], params[k].lo) - u) / dsteps[k], b = (unit(params[k], params[k].hi) - u) / dsteps[k];
     wb.emplace_back(std::min(a, b), std::max(a, b));
   }
   const TraceResult tr = trace_residual(r, dcols, wb, candidates);
@@ -301,18 +340,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   for (Eigen::Index i = 0; i < r.size(); ++i)
     if (std::abs(r[i]) > 3) remaining.push_back(def_.train[static_cast<size_t>(i) / nf] + ": " + feature_names()[i % nf]);
 
-  // uncertainty of the fitted parameters: (J^T J)^-1 in noise units, per unit parameter
-  Json params_json = Json::object();
-  {
-    const Eigen::MatrixXd jtj = dcols.transpose() * dcols;
-    const Eigen::MatrixXd cov = jtj.completeOrthogonalDecomposition().pseudoInverse();
-    for (size_t k = 0; k < params.size(); ++k) {
-      // one standard deviation, in the parameter's units (on a log scale, to first order:
-      // x times that of ln x)
-      const double sigma = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))) * std::abs(dsteps[k]);
-      params_json[params[k].name] = {{"value", m.x[k]}, {"uncertainty", params[k].log ? m.x[k] * sigma : sigma}};
-    }
-  }
+  const Json params_json = parameter_uncertainty(dcols, params, m.x, dsteps);
 
   // 4. the traced effect added and the model refitted. The projection is linear, from
   // one probe per parameter: candidates it does not tell from the top one (alike: the
@@ -491,6 +519,20 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                    chosen->name.c_str(), m.train.overall, train_error(refits[best]),
                    held_out ? "on the held-out seeds' mean curve" : "per seed", gain, gain_noise);
       chosen = nullptr;
+    } else {
+      // the named effect's refitted parameters, their uncertainty as the declared fit's: the
+      // sensitivities at the refit's point on the fit seeds, in its own noise over the fit
+      // and noise seeds (the runs a next round starts from: it reads the same)
+      std::fprintf(stderr, "granlab calibrate: sensitivities of the refit's %zu parameters at its point\n",
+                   refits[best].model.params.size());
+      const FittedModel& a = refits[best].model;
+      std::vector<double> steps;
+      const Eigen::MatrixXd cols = parameter_columns(a.train.settings, a.fixed.size(), a.params, features_at(*refit_eval),
+                                                     feature_sigma(*refit_eval), &steps);
+      const Json with_values = parameter_uncertainty(cols, a.params, a.x, steps);
+      Json u = Json::object();
+      for (auto it = with_values.begin(); it != with_values.end(); ++it) u[it.key()] = it.value()["uncertainty"];
+      refits[best].json["uncertainty"] = u;
     }
   }
   // a refit that does not earn its name leaves the residual unexplained, or within the

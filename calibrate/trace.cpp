@@ -114,6 +114,22 @@ std::pair<double, double> paired_margin(const std::vector<double>& a, const std:
   return {mean, se};
 }
 
+std::vector<double> column_sigma(const Eigen::MatrixXd& j) {
+  const Eigen::Index n = j.cols();
+  const Eigen::MatrixXd jtj = j.transpose() * j;
+  const Eigen::MatrixXd cov = jtj.completeOrthogonalDecomposition().pseudoInverse();
+  std::vector<double> out(static_cast<size_t>(n));
+  for (Eigen::Index k = 0; k < n; ++k) out[static_cast<size_t>(k)] = std::sqrt(std::max(0.0, cov(k, k)));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(jtj);
+  const double top = n ? eig.eigenvalues().maxCoeff() : 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (top > 0 && eig.eigenvalues()[i] > 1e-12 * top) continue;
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (std::abs(eig.eigenvectors()(k, i)) > 1e-6) out[static_cast<size_t>(k)] = NAN;
+  }
+  return out;
+}
+
 std::pair<double, double> jackknife(size_t n, const std::function<double(const std::vector<size_t>&)>& of) {
   std::vector<size_t> all(n);
   for (size_t j = 0; j < n; ++j) all[j] = j;

@@ -94,6 +94,13 @@ RefitChoice choose_refit(const std::vector<std::vector<double>>& errors);
 // with one seed); a failed run of a (inf) counts as beyond any margin.
 std::pair<double, double> paired_margin(const std::vector<double>& a, const std::vector<double>& b);
 
+// One standard deviation per column of sensitivities J (noise units per step): the square
+// root of the diagonal of (J^T J)^-1, by the pseudo-inverse; NaN for a column with a part
+// in a direction no feature sees (an eigenvalue of J^T J at most 1e-12 of the largest): a
+// parameter whose step moved nothing is not resolved by the data, where the pseudo-inverse
+// would say 0, known exactly.
+std::vector<double> column_sigma(const Eigen::MatrixXd& j);
+
 // A statistic of n packing seeds and its standard error by the delete-one jackknife:
 // theta = of(all n), theta_i = of(all but seed i), SE^2 = (n - 1) / n sum (theta_i -
 // mean theta_i)^2 (0 with one seed). `of` is handed the indices of the seeds it is read

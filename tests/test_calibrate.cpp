@@ -365,6 +365,29 @@ TEST_CASE("between alike refits, a lower error within the seeds' scatter leaves 
   CHECK(choose_refit({{0.20, 0.22}, {0.10, INFINITY}}).chosen == 0);
 }
 
+TEST_CASE("a parameter's uncertainty from its sensitivities, and none where its step moved nothing", "[calibrate]") {
+  // J^T J = diag(4, 16): one standard deviation 1/2 and 1/4 of a step
+  Eigen::MatrixXd j(3, 2);
+  j << 2, 0, 0, 4, 0, 0;
+  std::vector<double> s = column_sigma(j);
+  CHECK(s[0] == Approx(0.5).epsilon(1e-12));
+  CHECK(s[1] == Approx(0.25).epsilon(1e-12));
+  // two features each moved by both, in opposite senses: J^T J = 2 I, 1/sqrt 2 each
+  Eigen::MatrixXd both(2, 2);
+  both << 1, 1, 1, -1;
+  for (double v : column_sigma(both)) CHECK(v == Approx(1 / std::sqrt(2.0)).epsilon(1e-12));
+  // a step that moved no feature (rough walls past where every platen contact sticks):
+  // not resolved, where the pseudo-inverse would say 0; the other keeps its 1/2
+  j.col(1).setZero();
+  s = column_sigma(j);
+  CHECK(s[0] == Approx(0.5).epsilon(1e-12));
+  CHECK(std::isnan(s[1]));
+  // two parameters that move the features alike: neither resolved alone
+  Eigen::MatrixXd alike(2, 2);
+  alike << 1, 2, 2, 4;
+  for (double v : column_sigma(alike)) CHECK(std::isnan(v));
+}
+
 TEST_CASE("the jackknife over seeds: the classical standard error for a mean, and read by hand on a curve's error", "[calibrate]") {
   // the mean of the per-seed values 0.05, 0.01, 0.03: the jackknife's SE is sd / sqrt 3
   // exactly, the paired margin's
@@ -709,6 +732,16 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
     CHECK(g["margin"].get<double>() ==
           Approx(g["held_out"]["error_before"].get<double>() - g["held_out"]["error_after"].get<double>()).epsilon(1e-12));
   }
+  // a named effect's refitted parameters have their uncertainty from the sensitivities at
+  // the refit's point: the same runs the next round starts from, so round 1's equal round
+  // 2's own to the bit; the final model's are there too
+  for (const auto& [name, v] : rounds[1]["parameters"].items()) {
+    INFO(name);
+    CHECK(rounds[0]["after"]["uncertainty"][name] == v["uncertainty"]);
+    CHECK(v["uncertainty"].get<double>() > 0);
+  }
+  CHECK(c["after"]["uncertainty"].size() == c["after"]["parameters"].size());
+  for (const auto& [name, v] : c["after"]["uncertainty"].items()) CHECK(std::isfinite(v.get<double>()));
   // the final model holds both effects and every parameter near the truth
   const Json& p = c["after"]["parameters"];
   CHECK(std::abs(p["/material/rolling_friction"].get<double>() / 0.3 - 1) <= 0.1);
