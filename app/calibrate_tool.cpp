@@ -421,8 +421,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   size_t best = 0;
   for (size_t k = 1; k < refits.size(); ++k)
     if (train_error(refits[k]) < train_error(refits[best])) best = k;
-  std::map<size_t, std::vector<double>> over_seeds;
-  std::map<size_t, Evaluation> over_seeds_eval;
+  std::map<size_t, Evaluation> over_seeds;  // a refit's point on the fit and noise seeds
   Json choice_json = nullptr;
   if (lowering.size() == 1) best = lowering.front();
   if (lowering.size() > 1) {
@@ -430,9 +429,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                  lowering.size(), seeds_.size());
     std::vector<std::vector<double>> errs;
     for (size_t k : lowering) {
-      over_seeds_eval.emplace(k, loop_.evaluate(refits[k].model.train.settings, def_.train, seeds_));
-      errs.push_back(loop_.seed_errors(over_seeds_eval.at(k)));
-      over_seeds[k] = errs.back();
+      over_seeds.emplace(k, loop_.evaluate(refits[k].model.train.settings, def_.train, seeds_));
+      errs.push_back(loop_.seed_errors(over_seeds.at(k)));
     }
     const RefitChoice ch = choose_refit(errs);
     best = lowering[ch.chosen];
@@ -469,13 +467,9 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   Json gain_json = nullptr;
   if (chosen) {
     const std::vector<double> from = loop_.seed_errors(noisy);
-    std::optional<Evaluation> refit_eval;
-    if (!over_seeds.count(best)) {
-      refit_eval = loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_);
-      over_seeds[best] = loop_.seed_errors(*refit_eval);
-    } else {
-      refit_eval = over_seeds_eval.at(best);
-    }
+    if (!over_seeds.count(best)) over_seeds.emplace(best, loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_));
+    const Evaluation& refit_eval = over_seeds.at(best);
+    const std::vector<double> to = loop_.seed_errors(refit_eval);
     const size_t first_held = def_.fit_seeds.size();
     const size_t held = seeds_.size() - first_held;
     const bool held_out = held >= 2;
@@ -488,16 +482,16 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
         return j;
       };
       std::tie(gain, gain_noise) = jackknife(held, [&](const std::vector<size_t>& sub) {
-        const double a = loop_.subset_error(noisy, indices(sub)), b = loop_.subset_error(*refit_eval, indices(sub));
+        const double a = loop_.subset_error(noisy, indices(sub)), b = loop_.subset_error(refit_eval, indices(sub));
         return std::isfinite(a) ? a - b : INFINITY;
       });
       std::vector<size_t> all(held);
       for (size_t k = 0; k < held; ++k) all[k] = k;
-      const double eb = loop_.subset_error(noisy, indices(all)), ea = loop_.subset_error(*refit_eval, indices(all));
+      const double eb = loop_.subset_error(noisy, indices(all)), ea = loop_.subset_error(refit_eval, indices(all));
       held_json = {{"seeds", def_.noise_seeds}, {"error_before", std::isfinite(eb) ? Json(eb) : Json(nullptr)},
                    {"error_after", std::isfinite(ea) ? Json(ea) : Json(nullptr)}};
     } else {
-      std::tie(gain, gain_noise) = paired_margin(from, over_seeds[best]);
+      std::tie(gain, gain_noise) = paired_margin(from, to);
     }
     const bool beyond = gain > 2 * gain_noise && gain > 0;
     auto finite = [](const std::vector<double>& v) {
@@ -505,10 +499,10 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
       for (double x : v) j.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
       return j;
     };
-    const auto [per_seed, per_seed_noise] = paired_margin(from, over_seeds[best]);
+    const auto [per_seed, per_seed_noise] = paired_margin(from, to);
     gain_json = {{"test", held_out ? "the mean curve over the held-out noise seeds, its standard error by the jackknife over them"
                                    : "the mean paired gain per seed over the fit and noise seeds"},
-                 {"seeds", seeds_}, {"errors_before", finite(from)}, {"errors_after", finite(over_seeds[best])},
+                 {"seeds", seeds_}, {"errors_before", finite(from)}, {"errors_after", finite(to)},
                  {"per_seed_margin", std::isfinite(per_seed) ? Json(per_seed) : Json(nullptr)},
                  {"per_seed_margin_noise", per_seed_noise}, {"held_out", held_json},
                  {"margin", std::isfinite(gain) ? Json(gain) : Json(nullptr)}, {"margin_noise", gain_noise},
@@ -527,8 +521,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                    refits[best].model.params.size());
       const FittedModel& a = refits[best].model;
       std::vector<double> steps;
-      const Eigen::MatrixXd cols = parameter_columns(a.train.settings, a.fixed.size(), a.params, features_at(*refit_eval),
-                                                     feature_sigma(*refit_eval), &steps);
+      const Eigen::MatrixXd cols = parameter_columns(a.train.settings, a.fixed.size(), a.params, features_at(refit_eval),
+                                                     feature_sigma(refit_eval), &steps);
       const Json with_values = parameter_uncertainty(cols, a.params, a.x, steps);
       Json u = Json::object();
       for (auto it = with_values.begin(); it != with_values.end(); ++it) u[it.key()] = it.value()["uncertainty"];
@@ -549,7 +543,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
               {"parameters", x.json["parameters"]}, {"evaluations", x.json["evaluations"]}};
     if (over_seeds.count(k)) {
       Json e = Json::array();
-      for (double v : over_seeds[k]) e.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
+      for (double v : loop_.seed_errors(over_seeds.at(k))) e.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
       j["seed_errors"] = e;
     }
     refits_json.push_back(j);
