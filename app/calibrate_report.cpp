@@ -71,6 +71,9 @@ void write_trace(std::ostream& h, const Json& t, const std::string& title) {
   if (t.value("found_by_projection", false))
     h << "<p>Within the noise as a whole, but a candidate's columns gather a significant part of it: that candidate "
          "is refitted, and named only if the refit's gain is beyond the seeds' scatter.</p>\n";
+  if (t.value("found_by_refit", false))
+    h << "<p>Beyond the noise, and no candidate clears the significance bar: the top one explains more than its own "
+         "uncertainty, so it is refitted all the same, and named only if the refit's gain is beyond the seeds' scatter.</p>\n";
   h << "<table><tr><th>effect</th><th>explained</th><th>uncertainty</th><th>chi2 reduction</th><th>significant</th></tr>\n";
   for (const Json& s : t["ranking"])
     h << "<tr><td>" << html_escaped(s.value("effect", "")) << "</td><td>" << num(s["explained"], "%.3f") << "</td><td>"

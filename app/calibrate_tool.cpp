@@ -399,8 +399,18 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
       if (e->name == name) return e;
     return nullptr;
   };
+  // Beyond the noise with no candidate significant: the projection's top is refitted all
+  // the same where its columns explain more than their own uncertainty. The projection is
+  // one probe on the fit seeds, and at a small specimen's size that probe carries the
+  // packing's scatter (a switched candidate, a membrane or a clump shape, has no parameter
+  // to average it over); the refit on the held-out seeds decides, as for any other.
+  const bool by_refit = !effect_named(tr.verdict) && tr.beyond_noise && !tr.ranking.empty() &&
+                        tr.ranking.front().explained > tr.ranking.front().uncertainty;
   std::vector<Refit> refits;
-  if (const EffectDef* top = effect_named(tr.verdict)) {
+  if (const EffectDef* top = by_refit ? effect_named(tr.ranking.front().name) : effect_named(tr.verdict)) {
+    if (by_refit)
+      std::fprintf(stderr, "granlab calibrate: no candidate significant; the top, %s (explained %.3f +- %.3f), refitted to be judged on the held-out seeds\n",
+                   top->name.c_str(), tr.ranking.front().explained, tr.ranking.front().uncertainty);
     refits.push_back(refit(*top));
     if (def_.refit_alike)
       for (const Json& name : alike) refits.push_back(refit(*effect_named(name.get<std::string>())));
@@ -556,9 +566,9 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                  m.train.overall, refits[best].effect->name.c_str(), train_error(refits[best]), out.verdict.c_str());
 
   Json trace = {{"chi2_mean", tr.chi2_mean}, {"max_abs", tr.max_abs}, {"beyond_noise", tr.beyond_noise},
-                {"found_by_projection", tr.found_by_projection},
+                {"found_by_projection", tr.found_by_projection}, {"found_by_refit", by_refit},
                 {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", out.verdict},
-                {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || (!refits.empty() && !lowered) ? "refit" : "projection"},
+                {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || by_refit || (!refits.empty() && !lowered) ? "refit" : "projection"},
                 {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},
                 {"gain_over_seeds", gain_json},
                 {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};

@@ -544,6 +544,32 @@ TEST_CASE("hidden clump shape is traced by name among rolling resistance and rou
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
 }
 
+TEST_CASE("a hidden sigma3 membrane, which no probe makes significant, is named by its refit on the held-out seeds",
+          "[calibrate][hidden]") {
+  // membrane.csv: the declared model sheared with a flexible membrane for its two lateral
+  // walls (make_data.py): the membrane's grains settle into the walls' looser layer and
+  // the specimen contracts (eps_v at the end 1.2-2.3 % against the walls' 0.1-0.4 %). The
+  // switched candidate's one probe on the fit seed explains 0.26 +- 0.13 of the residual,
+  // short of the significance bar, while the residual is beyond the noise: before the
+  // refit was tried all the same the verdict was `unexplained`. Refitted, the membrane's
+  // gain on the held-out seeds' mean curve is some hundred times its standard error.
+  fs::path d;
+  const Json c = calibrate_hidden("membrane", d);
+  const Json& t = c["trace"];
+  INFO(t.dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
+  CHECK(t["beyond_noise"] == true);
+  CHECK(t["projection_top"] == "unexplained");
+  CHECK(t["found_by_refit"] == true);
+  CHECK(t["decided_by"] == "refit");
+  CHECK(t["verdict"] == "sigma3_boundary_membrane");
+  CHECK(t["gain_over_seeds"]["beyond_noise"] == true);
+  // the truth's friction, 0.5, within 25 % (refitted: 0.4995)
+  CHECK(c["after"]["parameters"]["/material/friction"].get<double>() == Approx(0.5).epsilon(0.25));
+  const Json& e = c["errors"];
+  CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 2);
+  CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
+}
+
 TEST_CASE("an effect whose refit ends back at the declared model is not named: the residual stays unexplained",
           "[calibrate][hidden]") {
   // hertz_seed12.csv: Hertz-Mindlin data on packing seed 12 (make_data.py), calibrated with

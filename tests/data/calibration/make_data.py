@@ -25,6 +25,9 @@ axial strain) and its programme (test_id, sigma_r0_kPa, e0).
     hertz_seed12  the hertz set on packing seed 12: calibrated with rolling resistance and
               rough walls as the only candidates (hertz_seed12.json), the projection names
               rolling resistance, and both refits end back at the declared model
+    membrane  the sigma3 boundary a flexible membrane instead of the two rigid lateral walls
+              (friction 0.5): calibrated with rolling resistance, rough walls and the
+              membrane as candidates (membrane.json)
     rolling_shape  two effects at once, rolling resistance mu_r = 0.3 and the shape set's
               clumps (friction 0.5): calibrated by hand with "rounds" (rolling_shape.json)
 """
@@ -42,6 +45,7 @@ SETS = {
     "shape": (lambda m: m["specimen"].update(templates={"P2": {"spheres": [[0.425742, 0.0, 0.187372, 1.0], [-0.425742, 0.0, 0.187372, 1.0], [0.0, 0.377031, -0.187372, 1.0], [0.0, -0.377031, -0.187372, 1.0]]}}), [100, 200, 300]),
 }
 SETS["hertz_seed12"] = SETS["hertz"]
+SETS["membrane"] = (lambda m: m["stages"][3].update(sigma3_boundary="membrane"), [100, 200, 300])
 # soft grains over a wide sigma3 series: kappa 4e3 at 25 kPa to 250 at 1600 kPa, where the
 # curves depend on the contacts' stiffness; the declared model fits kn (hertz_soft.json)
 SETS["hertz_soft"] = (lambda m: m.update(material={"model": "hertz_mindlin", "density": 2650, "young": 6.0e9,
@@ -58,6 +62,7 @@ DESCRIPTION = {"control": "friction 0.45", "rolling": "rolling_friction 0.3 (fri
                "platen": "wall friction 0.4 (friction 0.5)",
                "shape": "P2 four-sphere clumps instead of spheres (friction 0.5)"}
 DESCRIPTION["hertz_seed12"] = DESCRIPTION["hertz"]
+DESCRIPTION["membrane"] = "a sigma3 membrane instead of the lateral walls (friction 0.5)"
 DESCRIPTION["hertz_soft"] = "hertz_mindlin contacts, young 6e9 Pa, poisson 0.25, restitution 0.8 (friction 0.5)"
 DESCRIPTION["rolling_shape"] = "rolling_friction 0.3 and P2 four-sphere clumps instead of spheres (friction 0.5)"
 
