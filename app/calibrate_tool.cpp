@@ -61,6 +61,7 @@ double noise_floor(int feature) {
     case 0: return 0.02;                      // log10 of E50 / sigma3: 5 %
     case 2: return 1e-3;                      // strain at the peak: 0.1 %
     case 5: return 1e-3;                      // eps_v at the end: 0.1 %
+    case 6: return 0.05;                      // eps_v / eps_a at E50: a Poisson's ratio of 0.025
     default: return 0.5;                      // angles: 0.5 deg
   }
 }
@@ -141,17 +142,20 @@ class Tracer {
   // measured minus the model's mean over S seeds: the noise of one realisation (the
   // specimen tested) plus that of the mean, in units of sigma
   double spread() const { return std::sqrt(1 + 1.0 / static_cast<double>(seeds_.size())); }
+  // The residual's rows: each train test's traced features (CalibrationDef::features),
+  // test by test.
+  Eigen::Index rows() const { return static_cast<Eigen::Index>(def_.train.size() * def_.features.size()); }
   // The change of the fit seeds' mean features from `from` to evaluation `a`, in the
   // residual's units (0 where a feature is missing).
   Eigen::VectorXd column(const Evaluation& a, const std::vector<std::vector<double>>& from, const std::vector<double>& sigma) const {
     const std::vector<std::vector<double>> fa = features_at(a);
-    const size_t nt = def_.train.size();
-    const int nf = kFeatureCount;
-    Eigen::VectorXd c(static_cast<Eigen::Index>(nt * nf));
+    const size_t nt = def_.train.size(), nk = def_.features.size();
+    Eigen::VectorXd c(rows());
     for (size_t i = 0; i < nt; ++i)
-      for (int f = 0; f < nf; ++f) {
+      for (size_t k = 0; k < nk; ++k) {
+        const int f = def_.features[k];
         const double d = fa[i][f] - from[i][f];
-        c[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread()) : 0.0;
+        c[static_cast<Eigen::Index>(i * nk + k)] = std::isfinite(d) ? d / (sigma[f] * spread()) : 0.0;
       }
     return c;
   }
@@ -164,7 +168,7 @@ class Tracer {
   Eigen::MatrixXd parameter_columns(const Settings& fitted, size_t first, const std::vector<FitParameter>& params,
                                     const std::vector<std::vector<double>>& base, const std::vector<double>& sigma,
                                     std::vector<double>* dsteps) {
-    Eigen::MatrixXd dcols(static_cast<Eigen::Index>(def_.train.size() * kFeatureCount), static_cast<Eigen::Index>(params.size()));
+    Eigen::MatrixXd dcols(rows(), static_cast<Eigen::Index>(params.size()));
     dsteps->assign(params.size(), 0.0);
     for (size_t k = 0; k < params.size(); ++k) {
       Settings s = fitted;
@@ -220,15 +224,20 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   // measured minus the model's mean over S seeds: the noise of one realisation (the
   // specimen tested) plus that of the mean
   const double spread = this->spread();
-  Eigen::VectorXd r(static_cast<Eigen::Index>(nt * nf));
+  // every feature is written; the traced ones make the residual
+  const std::vector<int>& traced_f = def_.features;
+  const size_t nk = traced_f.size();
+  Eigen::VectorXd r(rows());
   Json features = Json::object();
   for (size_t i = 0; i < nt; ++i) {
     Json jt = Json::object();
     for (int f = 0; f < nf; ++f) {
       const double d = meas[i][f] - model[i][f];
-      r[static_cast<Eigen::Index>(i * nf + f)] = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
+      const double in_noise = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
+      const auto k = std::find(traced_f.begin(), traced_f.end(), f);
+      if (k != traced_f.end()) r[static_cast<Eigen::Index>(i * nk + static_cast<size_t>(k - traced_f.begin()))] = in_noise;
       jt[feature_names()[f]] = {{"measured", meas[i][f]}, {"model", model[i][f]}, {"residual", d},
-                                {"in_noise_units", r[static_cast<Eigen::Index>(i * nf + f)]}};
+                                {"in_noise_units", in_noise}, {"traced", k != traced_f.end()}};
     }
     features[def_.train[i]] = jt;
   }
@@ -338,7 +347,8 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   }
   Json remaining = Json::array();
   for (Eigen::Index i = 0; i < r.size(); ++i)
-    if (std::abs(r[i]) > 3) remaining.push_back(def_.train[static_cast<size_t>(i) / nf] + ": " + feature_names()[i % nf]);
+    if (std::abs(r[i]) > 3)
+      remaining.push_back(def_.train[static_cast<size_t>(i) / nk] + ": " + feature_names()[traced_f[static_cast<size_t>(i) % nk]]);
 
   const Json params_json = parameter_uncertainty(dcols, params, m.x, dsteps);
 
@@ -573,6 +583,9 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                 {"gain_over_seeds", gain_json},
                 {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   if (!left_out.empty()) trace["left_out"] = left_out;
+  Json traced_names = Json::array();
+  for (int f : traced_f) traced_names.push_back(feature_names()[f]);
+  trace["features"] = traced_names;
   out.json = {{"features", features}, {"noise", {{"seeds", seeds_}, {"feature_sigma", noise}, {"residual_scale", spread}}},
                 {"trends", trends}, {"parameters", params_json}, {"trace", trace}};
   return out;

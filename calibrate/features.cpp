@@ -48,14 +48,17 @@ double stress_ratio(const TriaxialCurve& c, size_t i, StressRatio kind) {
 
 const std::vector<std::string>& feature_names() {
   static const std::vector<std::string> n = {"log10_E50/sigma3", "phi_peak_deg", "eps_a_peak", "psi_max_deg", "phi_end_deg",
-                                             "eps_v_end"};
+                                             "eps_v_end",        "eps_v/eps_a_50"};
   return n;
 }
+
+std::vector<int> default_features() { return {0, 1, 2, 3, 4, 5}; }
 
 std::vector<double> feature_vector(const CurveFeatures& f) {
   // the modulus by its logarithm: stiffness varies by factors (with pressure, with the
   // contact law), and its seed-to-seed spread is a fraction of itself
-  return {f.e50 > 0 ? std::log10(f.e50) : NAN, f.phi_peak_deg, f.eps_a_peak, f.psi_max_deg, f.phi_end_deg, f.eps_v_end};
+  return {f.e50 > 0 ? std::log10(f.e50) : NAN, f.phi_peak_deg, f.eps_a_peak, f.psi_max_deg, f.phi_end_deg, f.eps_v_end,
+          f.e50 > 0 ? f.eps_v_ratio_50 : NAN};
 }
 
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double e) {
@@ -146,6 +149,8 @@ CurveFeatures curve_features(const TriaxialCurve& full, double max_strain) {
     const double t = q[i] > q[i - 1] ? (q50 - q[i - 1]) / (q[i] - q[i - 1]) : 1.0;
     const double e50 = c.eps_a[i - 1] + t * (c.eps_a[i] - c.eps_a[i - 1]) - c.eps_a[0];
     f.e50 = e50 > 0 ? (q50 - q[0]) / e50 / s3 : NAN;
+    const double v50 = c.eps_v[i - 1] + t * (c.eps_v[i] - c.eps_v[i - 1]) - c.eps_v[0];
+    f.eps_v_ratio_50 = e50 > 0 ? v50 / e50 : NAN;
     break;
   }
   // the steepest dilation: least-squares slope of eps_v on eps_a over windows of 1 %

@@ -37,12 +37,22 @@ struct CurveFeatures {
                              // (dilation positive) by least squares over 1 % of strain
   double phi_end_deg = 0;    // friction angle at the end: mean sin(phi) over the last 10 % of the strain range
   double eps_v_end = 0;      // volumetric strain at the end (fraction)
+  double eps_v_ratio_50 = 0; // the volume's path before the peak: eps_v / eps_a from the first point to
+                             // E50's (dilation positive; -(1 - 2 nu) for an elastic solid, below -1
+                             // where the grains compact, as against a flexible membrane)
 };
 
-inline constexpr int kFeatureCount = 6;
+inline constexpr int kFeatureCount = 7;
 // names and units, in CurveFeatures' order: "log10_E50/sigma3" (the modulus compared
 // by its logarithm), "phi_peak_deg", ...
 const std::vector<std::string>& feature_names();
+// The features a calibration traces unless told otherwise: the first six, those a
+// laboratory report gives (issue #17's list). The volume's path before the peak is read
+// and written always, and traced where a calibration names it ("features"): a
+// laboratory's small-strain volume reading carries bedding and membrane penetration,
+// and on the hidden rolling set it moved the refit's start by the data's noise
+// (CALIBRATION.md, session 33).
+std::vector<int> default_features();
 std::vector<double> feature_vector(const CurveFeatures& f);
 
 // Throws std::invalid_argument on a curve with fewer than 3 points below max_strain.

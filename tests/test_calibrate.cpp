@@ -80,6 +80,9 @@ TEST_CASE("features of a planted curve equal their closed forms", "[calibrate]")
   CHECK(f.e50 == Approx(2.0 / (0.02 * 0.2319614)).epsilon(2e-3));
   CHECK(f.psi_max_deg == Approx(deg(std::asin(0.4 / 2.4))).margin(1e-6));  // 9.59 deg
   CHECK(f.eps_v_end == Approx(0.014).margin(1e-12));
+  // the volume's path to E50's strain (0.46 %, before the dilation starts at 1 %): the
+  // planted slope -0.2, that of an elastic solid with nu = 0.4
+  CHECK(f.eps_v_ratio_50 == Approx(-0.2).margin(1e-9));
   // the end: the mean sin(phi) over e in [0.045, 0.05], by a fine quadrature of the form
   double s = 0;
   const int n = 100000;
@@ -544,30 +547,61 @@ TEST_CASE("hidden clump shape is traced by name among rolling resistance and rou
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
 }
 
-TEST_CASE("a hidden sigma3 membrane, which no probe makes significant, is named by its refit on the held-out seeds",
+TEST_CASE("a hidden sigma3 membrane is named by its refit on the held-out seeds, and traced by the volume's path",
           "[calibrate][hidden]") {
   // membrane.csv: the declared model sheared with a flexible membrane for its two lateral
   // walls (make_data.py): the membrane's grains settle into the walls' looser layer and
-  // the specimen contracts (eps_v at the end 1.2-2.3 % against the walls' 0.1-0.4 %). The
-  // switched candidate's one probe on the fit seed explains 0.26 +- 0.13 of the residual,
-  // short of the significance bar, while the residual is beyond the noise: before the
-  // refit was tried all the same the verdict was `unexplained`. Refitted, the membrane's
-  // gain on the held-out seeds' mean curve is some hundred times its standard error.
+  // the specimen contracts (eps_v at the end 1.2-2.3 % against the walls' 0.1-0.4 %). In
+  // the six default features the switched candidate's one probe on the fit seed explains
+  // 0.26 +- 0.13 of the residual, short of the significance bar, while the residual is
+  // beyond the noise: the projection's top is refitted all the same, and its gain on the
+  // held-out seeds' mean curve, some hundred times its standard error, names it (before
+  // that refit was tried the verdict was `unexplained`). Traced in the volume's path
+  // before the peak as well (eps_v / eps_a to E50's strain: -0.73 at 100 kPa against the
+  // walls' -0.16, whose seeds scatter by 0.05), the membrane's probe explains half the
+  // residual, significant: the projection names it.
   fs::path d;
   const Json c = calibrate_hidden("membrane", d);
-  const Json& t = c["trace"];
-  INFO(t.dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
-  CHECK(t["beyond_noise"] == true);
-  CHECK(t["projection_top"] == "unexplained");
-  CHECK(t["found_by_refit"] == true);
-  CHECK(t["decided_by"] == "refit");
-  CHECK(t["verdict"] == "sigma3_boundary_membrane");
-  CHECK(t["gain_over_seeds"]["beyond_noise"] == true);
-  // the truth's friction, 0.5, within 25 % (refitted: 0.4995)
-  CHECK(c["after"]["parameters"]["/material/friction"].get<double>() == Approx(0.5).epsilon(0.25));
-  const Json& e = c["errors"];
-  CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 2);
-  CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
+  auto named_with_friction = [](const Json& c) {
+    const Json& t = c["trace"];
+    INFO(t.dump(1) << "\n" << c["after"].dump(1) << "\n" << c["errors"].dump(1));
+    CHECK(t["beyond_noise"] == true);
+    CHECK(t["verdict"] == "sigma3_boundary_membrane");
+    CHECK(t["gain_over_seeds"]["beyond_noise"] == true);
+    // the truth's friction, 0.5, within 25 % (refitted: 0.4995; the declared fit's 0.28)
+    CHECK(c["after"]["parameters"]["/material/friction"].get<double>() == Approx(0.5).epsilon(0.25));
+    const Json& e = c["errors"];
+    CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 2);
+    CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
+  };
+  {
+    const Json& t = c["trace"];
+    INFO(t.dump(1));
+    CHECK(t["features"].size() == 6);
+    CHECK(c["features"]["membrane_100kPa"]["eps_v/eps_a_50"]["traced"] == false);
+    CHECK(t["projection_top"] == "unexplained");
+    CHECK(t["found_by_refit"] == true);
+    CHECK(t["decided_by"] == "refit");
+    named_with_friction(c);
+  }
+  // the same data traced in all seven features: every run is cached in cal/runs, so only
+  // the trace differs
+  Json cfg = read_json_file((d / "membrane.json").string());
+  cfg["features"] = feature_names();
+  std::ofstream(d / "membrane7.json") << cfg.dump(1);
+  const CliResult r = granlab_cli({"calibrate", "membrane7.json", "-o", "cal", "--no-plots"}, d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const Json c7 = read_json_file((d / "cal" / "calibration.json").string());
+  {
+    const Json& t = c7["trace"];
+    INFO(t.dump(1));
+    CHECK(t["features"].size() == static_cast<size_t>(kFeatureCount));
+    CHECK(t["projection_top"] == "sigma3_boundary_membrane");
+    CHECK(t["found_by_refit"] == false);
+    CHECK(t["decided_by"] == "projection");
+    named_with_friction(c7);
+  }
 }
 
 TEST_CASE("an effect whose refit ends back at the declared model is not named: the residual stays unexplained",
@@ -921,6 +955,20 @@ TEST_CASE("the calibration reader: defaults from the model, kappa's d50 from the
   CHECK(def.fit.algorithm == FitOptions{}.algorithm);
   CHECK(def.effect_max_evaluations == 2 * def.fit.max_evaluations);
   CHECK(def.effects.size() == 2);
+  CHECK(def.features == std::vector<int>{0, 1, 2, 3, 4, 5});  // the six of a laboratory report
+  // a chosen set of features, in the order given; a name that is none, twice, or none at all refused
+  Json chosen = cfg;
+  chosen["features"] = {"eps_v_end", "phi_peak_deg"};
+  std::ofstream(d / "f.json") << chosen.dump(1);
+  CHECK(read_calibration((d / "f.json").string()).features == std::vector<int>{5, 1});
+  for (const auto& [bad, says] : std::vector<std::pair<Json, std::string>>{
+           {Json{"phi_peak_deg", "phi_peak"}, "/features/1: expected one of log10_E50/sigma3, phi_peak_deg"},
+           {Json{"eps_v_end", "eps_v_end"}, "/features/1: named twice"},
+           {Json::array(), "/features: expected at least one feature"}}) {
+    chosen["features"] = bad;
+    std::ofstream(d / "f.json") << chosen.dump(1);
+    CHECK_THROWS_WITH(read_calibration((d / "f.json").string()), Catch::Contains(says));
+  }
   // the fit keeps each test's prepared specimen only when it fits the shearing alone
   CHECK_FALSE(calibration::declared_in_shear_stage(def));  // /material/friction
   CalibrationDef shear = def;

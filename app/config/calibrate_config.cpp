@@ -145,7 +145,8 @@ CalibrationDef read_calibration(const std::string& file) {
   const Json j = read_json_file(file);
   const fs::path base = fs::path(file).parent_path();
   const JsonNode root(j, "");
-  root.allow_only({"description", "measured", "model", "fit", "effects", "effect_max_evaluations", "refit_alike", "rounds"});
+  root.allow_only({"description", "measured", "model", "fit", "effects", "effect_max_evaluations", "refit_alike", "rounds",
+                   "features"});
   CalibrationDef d;
 
   const JsonNode m = root.at("measured");
@@ -340,6 +341,25 @@ CalibrationDef read_calibration(const std::string& file) {
       static_cast<int>(root.integer("effect_max_evaluations", 2 * d.fit.max_evaluations, 1, 10000));
   d.refit_alike = root.boolean("refit_alike", true);
   d.rounds = static_cast<int>(root.integer("rounds", 1, 1, 1000));
+  const std::vector<std::string>& names = feature_names();
+  if (root.has("features")) {
+    const JsonNode fs = root.at("features");
+    if (fs.expect_array() == 0) fs.fail("expected at least one feature");
+    for (size_t k = 0; k < fs.expect_array(); ++k) {
+      const JsonNode f = fs.at(k);
+      const auto it = f.json().is_string() ? std::find(names.begin(), names.end(), f.json().get<std::string>()) : names.end();
+      if (it == names.end()) {
+        std::string list;
+        for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+        f.fail("expected one of " + list);
+      }
+      const int index = static_cast<int>(it - names.begin());
+      if (std::find(d.features.begin(), d.features.end(), index) != d.features.end()) f.fail("named twice");
+      d.features.push_back(index);
+    }
+  } else {
+    d.features = default_features();
+  }
   // every test used must have a curve to compare: three records in the compared range
   for (const auto* role : {&d.train, &d.validate})
     for (const std::string& id : *role) {

@@ -53,10 +53,15 @@
 //                                             // one are refitted too, and their errors over the
 //                                             // seeds decide (default true; false: the
 //                                             // projection's top alone)
-//   "rounds": 1                               // rounds of trace and refit at most (default 1): a
+//   "rounds": 1,                              // rounds of trace and refit at most (default 1): a
 //                                             // round that names an effect is followed by another
 //                                             // on the refitted model, among the candidates left,
 //                                             // until one names none ("none" or "unexplained")
+//   "features": ["phi_peak_deg", ...]         // the features the residual is traced in, names of
+//                                             // feature_names() (default: default_features(), the
+//                                             // six a laboratory report gives; "eps_v/eps_a_50",
+//                                             // the volume's path before the peak, where the
+//                                             // small-strain volume reading is trusted)
 // }
 // A declared parameter's pointer must name a number in the model; an effect's pointer
 // must name a member of an object in the model (after its "set"), so that an effect may
@@ -139,6 +144,7 @@ struct CalibrationDef {
   int effect_max_evaluations = 0;  // 0: twice fit.max_evaluations
   bool refit_alike = true;         // refit the candidates alike to the top as well
   int rounds = 1;                  // rounds of trace and refit at most
+  std::vector<int> features;       // the traced features, indices into feature_names()
 };
 
 // Reads and validates a calibration file; its measured files are read too (DataError
