@@ -179,7 +179,11 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
     h << "</table>\n";
   }
   h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";
-  for (const std::string& f : feature_names()) h << "<th>" << html_escaped(f) << "</th>";
+  const Json& first_test = r["features"].empty() ? Json::object() : r["features"].begin().value();
+  for (const std::string& f : feature_names()) {
+    const bool traced = !first_test.contains(f) || first_test[f].value("traced", true);
+    h << "<th>" << html_escaped(f) << (traced ? "" : " (not traced)") << "</th>";
+  }
   h << "</tr>\n";
   for (const auto& [test, fs_] : r["features"].items()) {
     h << "<tr><td>" << html_escaped(test) << "</td>";
