@@ -343,6 +343,7 @@ CalibrationDef read_calibration(const std::string& file) {
   d.rounds = static_cast<int>(root.integer("rounds", 1, 1, 1000));
   const std::vector<std::string>& names = feature_names();
   if (root.has("features")) {
+    d.features.clear();
     const JsonNode fs = root.at("features");
     if (fs.expect_array() == 0) fs.fail("expected at least one feature");
     for (size_t k = 0; k < fs.expect_array(); ++k) {
@@ -357,8 +358,6 @@ CalibrationDef read_calibration(const std::string& file) {
       if (std::find(d.features.begin(), d.features.end(), index) != d.features.end()) f.fail("named twice");
       d.features.push_back(index);
     }
-  } else {
-    d.features = default_features();
   }
   // every test used must have a curve to compare: three records in the compared range
   for (const auto* role : {&d.train, &d.validate})

@@ -144,7 +144,7 @@ struct CalibrationDef {
   int effect_max_evaluations = 0;  // 0: twice fit.max_evaluations
   bool refit_alike = true;         // refit the candidates alike to the top as well
   int rounds = 1;                  // rounds of trace and refit at most
-  std::vector<int> features;       // the traced features, indices into feature_names()
+  std::vector<int> features = default_features();  // the traced features, indices into feature_names()
 };
 
 // Reads and validates a calibration file; its measured files are read too (DataError
