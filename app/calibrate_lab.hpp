@@ -18,6 +18,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,11 @@ namespace granlab::calibration {
 
 // Model changes in the order they apply: pointer -> value.
 using Settings = std::vector<std::pair<std::string, Json>>;
+
+// A batch of runs stopped by SIGTERM or SIGINT: the calibration stops (run_calibration).
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("stopped by a signal") {}
+};
 
 struct RunOutcome {
   std::string name;
@@ -156,7 +162,7 @@ class Laboratory {
       runs.push_back(std::move(r));
     }
     std::fflush(nullptr);
-    runner_(runs, Json{{"calibration_runs", names}}, runs_dir_.string(), copt_);
+    if (runner_(runs, Json{{"calibration_runs", names}}, runs_dir_.string(), copt_) >= kInterruptedStatus) throw Interrupted();
     std::vector<std::optional<RunOutcome>> out;
     for (const std::string& n : names) {
       const fs::path d = runs_dir_ / n;

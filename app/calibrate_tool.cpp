@@ -593,7 +593,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
 
 }  // namespace
 
-int run_calibration(const std::string& file, const std::string& dir_name, const CalibrateOptions& opt) {
+static int calibrate_into(const std::string& file, const std::string& dir_name, const CalibrateOptions& opt) {
   const CalibrationDef def = read_calibration(file);
   const auto data = read_measured(def.curve_files, def.programme_file, def.eps_v_sign);
   for (const std::string& n : def.data_notes) std::fprintf(stderr, "granlab calibrate: %s\n", n.c_str());
@@ -751,6 +751,17 @@ int run_calibration(const std::string& file, const std::string& dir_name, const 
                verdict.c_str(), ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va),
                (dir / "calibration.json").c_str());
   return 0;
+}
+
+int run_calibration(const std::string& file, const std::string& dir_name, const CalibrateOptions& opt) {
+  try {
+    return calibrate_into(file, dir_name, opt);
+  } catch (const calibration::Interrupted&) {
+    std::fprintf(stderr, "granlab calibrate: stopped by a signal: the finished runs are kept in %s, a stopped one with its "
+                 "checkpoint, and nothing else was written; the same command again continues from them\n",
+                 (output_path(dir_name) / "runs").c_str());
+    return kInterruptedStatus;
+  }
 }
 
 }  // namespace granlab

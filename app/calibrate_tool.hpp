@@ -39,6 +39,11 @@ struct CalibrateOptions {
 };
 
 // Returns 0 when done. Bad input: ConfigError or DataError before anything is written.
+// Stopped by SIGTERM or SIGINT while its runs run: kInterruptedStatus, every finished run
+// kept in DIR/runs and each stopped one with its checkpoint, calibration.json untouched
+// (an earlier one stays); the same command again continues from them. A batch the signal
+// stopped is never read as runs that failed: the fit would go on from a missing
+// evaluation and end somewhere no uninterrupted calibration does.
 int run_calibration(const std::string& file, const std::string& dir, const CalibrateOptions& opt);
 
 }  // namespace granlab

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 
@@ -32,9 +33,18 @@ FitResult fit_parameters(const std::vector<FitParameter>& params, const std::fun
   };
   FitResult best;
   best.error = std::numeric_limits<double>::infinity();
+  // what the error function threw: NLopt would turn it into its own failure, so it is
+  // kept, the optimiser stopped, and it is thrown again as it was
+  std::exception_ptr thrown;
   auto objective = [&](const std::vector<double>& u) {
     const std::vector<double> x = to_model(u);
-    double e = error(x);
+    double e = 0;
+    try {
+      e = error(x);
+    } catch (...) {
+      thrown = std::current_exception();
+      throw nlopt::forced_stop();
+    }
     ++best.evaluations;
     if (!std::isfinite(e)) e = 1e6;  // a failed point: far worse than any curve
     if (e < best.error) best.error = e, best.x = x;
@@ -63,8 +73,10 @@ FitResult fit_parameters(const std::vector<FitParameter>& params, const std::fun
   } catch (const nlopt::roundoff_limited&) {
     best.stop = "round-off (the objective's noise)";
   } catch (const nlopt::forced_stop&) {
+    if (thrown) std::rethrow_exception(thrown);
     throw;
   } catch (const std::runtime_error&) {
+    if (thrown) std::rethrow_exception(thrown);
     if (best.x.empty()) throw;
     best.stop = "NLopt failure after the best point";
   }

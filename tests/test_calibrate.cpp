@@ -448,6 +448,17 @@ TEST_CASE("the bounded fit finds a known minimum within its tolerance", "[calibr
   CHECK(g.x[0] == Approx(3e9).epsilon(2e-3));
   for (double x : tried) CHECK((x >= 1e8 && x <= 1e12));
   CHECK_THROWS_AS(fit_parameters({{"young", 0, 1, 0.5, true}}, [](const std::vector<double>&) { return 0.0; }, o), std::invalid_argument);
+  // what the error function throws comes out as it was thrown, after no more evaluations
+  // (NLopt's own wrapper would make it an "nlopt failure")
+  struct Stopped : std::runtime_error {
+    Stopped() : std::runtime_error("stopped") {}
+  };
+  int until_stopped = 0;
+  CHECK_THROWS_AS(fit_parameters({{"friction", 0.1, 1.2, 0.5, false}}, [&](const std::vector<double>& x) {
+    if (++until_stopped == 3) throw Stopped();
+    return std::pow(x[0] - 0.7, 2);
+  }, o), Stopped);
+  CHECK(until_stopped == 3);
 }
 
 TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the error cut to a third, and bad input spares the result",
@@ -762,6 +773,31 @@ void hidden_rolling_and_clumps(Json& c) {
 }
 
 }  // namespace
+
+TEST_CASE("a calibration stopped by a signal stops, writes nothing over its result, and continues when run again",
+          "[calibrate]") {
+  // the surrogate's rolling-resistance data calibrated, then again into the same folder
+  // with its runs gone and a runner that reports its third batch stopped (as
+  // run_campaign does when SIGTERM reaches its runs), then again with the surrogate
+  const Json done = calibrate_surrogate("interrupted", [](Json& m) { m["material"]["rolling_friction"] = 0.3; }, [](Json&) {});
+  const fs::path d = fs::path(done["calibration_file"].get<std::string>()).parent_path();
+  const std::string result = read_text(d / "out" / "calibration.json");
+  fs::remove_all(d / "out" / "runs");
+  CalibrateOptions opt;
+  opt.plots = false;
+  int batches = 0;
+  opt.runner = [&](const std::vector<CampaignRun>& runs, const Json& j, const std::string& dir, const CampaignOptions& o) {
+    if (++batches == 3) return kInterruptedStatus;
+    return surrogate_runner(runs, j, dir, o);
+  };
+  CHECK(run_calibration((d / "cal.json").string(), (d / "out").string(), opt) == kInterruptedStatus);
+  CHECK(batches == 3);  // no batch after the stopped one
+  CHECK(read_text(d / "out" / "calibration.json") == result);
+  // run again: the same result, to the byte
+  opt.runner = surrogate_runner;
+  REQUIRE(run_calibration((d / "cal.json").string(), (d / "out").string(), opt) == 0);
+  CHECK(read_text(d / "out" / "calibration.json") == result);
+}
 
 TEST_CASE("two hidden effects are traced round after round: each named once, then the residual is within the noise",
           "[calibrate]") {
