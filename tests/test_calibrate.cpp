@@ -1186,4 +1186,13 @@ TEST_CASE("the large hidden-effect sets run by hand read as committed", "[calibr
   const auto s1000 = read_measured(soft1000.curve_files, soft1000.programme_file, soft1000.eps_v_sign);
   REQUIRE(s1000.size() == 4);
   CHECK(s1000.at("hertz_soft_1000_1600kPa").curve.size() == 67);  // the hertz set's strains
+  // on 216 spheres, read every 0.01 % up to 0.2 %, the model recorded every 2 steps (session 34)
+  const CalibrationDef soft216 = read_calibration((dir / "hertz_soft_216.json").string());
+  CHECK(soft216.fit_seeds == std::vector<long>{1, 2, 3});
+  CHECK(soft216.noise_seeds == std::vector<long>{21, 22, 23});
+  const auto s216 = read_measured(soft216.curve_files, soft216.programme_file, soft216.eps_v_sign);
+  REQUIRE(s216.size() == 4);
+  CHECK(s216.at("hertz_soft_216_25kPa").curve.eps_a[1] == Approx(0.0001));
+  CHECK(s216.at("hertz_soft_216_25kPa").curve.size() == 69);
+  CHECK(read_json_file((dir / "model_soft_216.json").string())["output"]["record_every"] == 2);
 }

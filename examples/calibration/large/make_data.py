@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Makes the measured curves of the large hidden-effect sets (control.json, hertz.json,
-hertz_ramp.json, control_1000.json, hertz_soft_1000.json, membrane_1000.json) with granlab:
+hertz_ramp.json, control_1000.json, hertz_soft_1000.json, hertz_soft_216.json, membrane_1000.json)
+with granlab:
 
     python3 examples/calibration/large/make_data.py build/granlab [SET ...]
 
@@ -24,6 +25,10 @@ core, as a `granlab run` sweep.
     hertz_soft_1000  soft Hertz-Mindlin grains (young 6e9 Pa: kappa 4e3 at 25 kPa to 170 at
               1600 kPa, where the curves depend on the stiffness) on model_1000.json; 25,
               100, 200, 1600 kPa, on the hertz set's strains (hertz_soft_1000.json)
+    hertz_soft_216  the soft Hertz-Mindlin grains on model_soft_216.json (216 spheres,
+              recorded every 2 steps); 25, 100, 200, 1600 kPa, every 0.01 % up to 0.2 %
+              (as local strain transducers read a specimen: the contacts' stiffness shows
+              in the first tenth of a percent), then every 0.1 % (hertz_soft_216.json)
     membrane_1000  a flexible sigma3 membrane in place of the two lateral walls on
               model_1000.json, sheared at friction 0.5; 100, 200, 300 kPa on the control's
               strains (membrane_1000.json)
@@ -59,7 +64,7 @@ def hertz(m):
 
 # the model each set edits (model.json unless named here)
 MODEL = {"hertz_ramp": "model_ramp.json", "control_1000": "model_1000.json", "hertz_soft_1000": "model_1000.json",
-         "membrane_1000": "model_1000.json"}
+         "membrane_1000": "model_1000.json", "hertz_soft_216": "model_soft_216.json"}
 
 SETS = {
     "control": (control, [100, 200, 300], [round(0.1 * k, 2) for k in range(1, 51)],
@@ -73,6 +78,9 @@ SETS["control_1000"] = SETS["control"]
 SETS["hertz_soft_1000"] = (hertz_soft, [25, 100, 200, 1600], SETS["hertz"][2],
                            "Hertz-Mindlin contacts of soft grains, young 6e9 Pa, walls 2e11 Pa, poisson 0.25, "
                            "restitution 0.8")
+SETS["hertz_soft_216"] = (hertz_soft, [25, 100, 200, 1600],
+                          [round(0.01 * k, 2) for k in range(0, 21)] + [round(0.1 * k, 2) for k in range(3, 51)],
+                          SETS["hertz_soft_1000"][3])
 SETS["membrane_1000"] = (membrane, [100, 200, 300], SETS["control"][2],
                          "a sigma3 membrane in place of the two lateral walls, friction 0.5")
 
