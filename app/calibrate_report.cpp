@@ -23,7 +23,7 @@ std::string stem_of(const std::string& name) {
 }
 
 std::string num(const Json& v, const char* f = "%.4g") {
-  if (!v.is_number()) return "-";
+  if (!v.is_number() || !std::isfinite(v.get<double>())) return "-";  // null, or NaN before the JSON is written
   char b[48];
   std::snprintf(b, sizeof b, f, v.get<double>());
   return b;
@@ -125,6 +125,21 @@ void write_trace(std::ostream& h, const Json& t, const std::string& title) {
         << num(held["error_after"], "%.4f") << " (packings neither fit saw)";
     h << (beyond ? ".</p>\n" : ", so no effect is named.</p>\n");
   }
+  const Json& after = t.value("residual_after", Json(nullptr));
+  if (after.is_object()) {
+    const bool beyond = after.value("beyond_noise", false);
+    h << "<p>With " << html_escaped(t.value("verdict", "?")) << " refitted, the residual is " << (beyond ? "<b>beyond</b>" : "within")
+      << " the noise (mean r^2 " << num(after["chi2_mean"], "%.2f") << ", max |r| " << num(after["max_abs"], "%.2f") << ")";
+    if (!after.value("remaining", Json::array()).empty()) {
+      h << "; beyond 3 noise units: ";
+      const char* sep = "";
+      for (const Json& x : after["remaining"]) h << sep << html_escaped(x.get<std::string>()), sep = "; ";
+    }
+    h << (beyond ? ". The named effect takes part of the residual, not all of it: what is left is another effect, among "
+                   "the candidates left (another round) or not among them."
+                 : ".")
+      << "</p>\n";
+  }
   if (!t["remaining"].empty()) {
     h << "<p>Beyond 3 noise units: ";
     for (const Json& x : t["remaining"]) h << html_escaped(x.get<std::string>()) << "; ";
@@ -178,6 +193,18 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
         << "</td></tr>\n";
     h << "</table>\n";
   }
+  // each test on the model: the dimensionless groups the mapping keeps, the state reached
+  h << "<h2>The tests on the model</h2>\n<p>" << html_escaped(r.value("mapping_note", "")) << " (the declared model's runs"
+    << ", the first fit seed).</p>\n<table><tr><th>test</th><th>role</th><th>sigma3 (kPa)</th><th>e0 measured</th>"
+       "<th>e0 model</th><th>Dr measured</th><th>Dr model</th><th>kappa</th><th>I</th></tr>\n";
+  const Json mapping = r.value("mapping", Json::object());
+  for (const auto& [test, m] : mapping.items())
+    h << "<tr><td>" << html_escaped(test) << "</td><td>" << html_escaped(m.value("role", "")) << "</td><td>"
+      << num(m["sigma3_Pa"].is_number() ? Json(m["sigma3_Pa"].get<double>() / 1e3) : Json(nullptr)) << "</td><td>"
+      << num(m["e0_measured"]) << "</td><td>" << num(m["e0_model"]) << "</td><td>" << num(m["relative_density_measured"])
+      << "</td><td>" << num(m["relative_density_model"]) << "</td><td>" << num(m["kappa"], "%.3g") << "</td><td>"
+      << num(m["inertial_number"], "%.2g") << "</td></tr>\n";
+  h << "</table>\n";
   h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";
   const Json& first_test = r["features"].empty() ? Json::object() : r["features"].begin().value();
   for (const std::string& f : feature_names()) {

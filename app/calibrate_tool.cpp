@@ -116,6 +116,41 @@ class Tracer {
     return v;
   }
 
+  // The residual of a model run on the fit and noise seeds (evaluation `e`, each feature's
+  // seed-to-seed deviation over them `sigma`): each train test's traced features
+  // (CalibrationDef::features), test by test, the measured minus the model's mean over
+  // the seeds, in units of sigma times spread(). `features`, when given, receives every
+  // feature of every train test, traced or not: measured, model, residual, in noise units.
+  Eigen::VectorXd residual(const Evaluation& e, const std::vector<double>& sigma, Json* features) const {
+    const std::vector<int>& traced_f = def_.features;
+    const size_t nk = traced_f.size();
+    Eigen::VectorXd r(rows());
+    for (size_t i = 0; i < def_.train.size(); ++i) {
+      const std::string& t = def_.train[i];
+      const std::vector<double> meas = feature_vector(curve_features(data_.at(t).curve, compared_strain(t)));
+      const std::vector<double> model = mean_features(e.runs.at(t), seeds_.size(), data_.at(t).curve, compared_strain(t));
+      Json jt = Json::object();
+      for (int f = 0; f < kFeatureCount; ++f) {
+        const double d = meas[f] - model[f];
+        const double in_noise = std::isfinite(d) ? d / (sigma[f] * spread()) : 0.0;
+        const auto k = std::find(traced_f.begin(), traced_f.end(), f);
+        if (k != traced_f.end()) r[static_cast<Eigen::Index>(i * nk + static_cast<size_t>(k - traced_f.begin()))] = in_noise;
+        jt[feature_names()[f]] = {{"measured", meas[f]}, {"model", model[f]}, {"residual", d},
+                                  {"in_noise_units", in_noise}, {"traced", k != traced_f.end()}};
+      }
+      if (features) (*features)[t] = jt;
+    }
+    return r;
+  }
+  // The entries of a residual beyond 3 noise units, as "test: feature".
+  Json beyond_three(const Eigen::VectorXd& r) const {
+    const size_t nk = def_.features.size();
+    Json out = Json::array();
+    for (Eigen::Index i = 0; i < r.size(); ++i)
+      if (std::abs(r[i]) > 3)
+        out.push_back(def_.train[static_cast<size_t>(i) / nk] + ": " + feature_names()[def_.features[static_cast<size_t>(i) % nk]]);
+    return out;
+  }
   // The seed-to-seed standard deviation of each feature over an evaluation's seeds (the
   // fit and noise seeds), pooled over the train tests, at least the feature's floor.
   std::vector<double> feature_sigma(const Evaluation& e) const {
@@ -212,35 +247,13 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   // 2. the residual in features, against the noise of the fitted model over seeds
   std::fprintf(stderr, "granlab calibrate: the fitted model on %zu packing seeds (the noise)\n", seeds_.size());
   const Evaluation noisy = loop_.evaluate(fitted, def_.train, seeds_);
+  const std::vector<double> sigma = feature_sigma(noisy);  // the seed-to-seed standard deviation of each feature
+  const double spread = this->spread();
+  const std::vector<int>& traced_f = def_.features;
   const size_t nt = def_.train.size();
   const int nf = kFeatureCount;
-  std::vector<std::vector<double>> meas(nt), model(nt);
-  for (size_t i = 0; i < nt; ++i) {
-    const std::string& t = def_.train[i];
-    meas[i] = feature_vector(curve_features(data_.at(t).curve, compared_strain(t)));
-    model[i] = mean_features(noisy.runs.at(t), seeds_.size(), data_.at(t).curve, compared_strain(t));
-  }
-  const std::vector<double> sigma = feature_sigma(noisy);  // the seed-to-seed standard deviation of each feature
-  // measured minus the model's mean over S seeds: the noise of one realisation (the
-  // specimen tested) plus that of the mean
-  const double spread = this->spread();
-  // every feature is written; the traced ones make the residual
-  const std::vector<int>& traced_f = def_.features;
-  const size_t nk = traced_f.size();
-  Eigen::VectorXd r(rows());
   Json features = Json::object();
-  for (size_t i = 0; i < nt; ++i) {
-    Json jt = Json::object();
-    for (int f = 0; f < nf; ++f) {
-      const double d = meas[i][f] - model[i][f];
-      const double in_noise = std::isfinite(d) ? d / (sigma[f] * spread) : 0.0;
-      const auto k = std::find(traced_f.begin(), traced_f.end(), f);
-      if (k != traced_f.end()) r[static_cast<Eigen::Index>(i * nk + static_cast<size_t>(k - traced_f.begin()))] = in_noise;
-      jt[feature_names()[f]] = {{"measured", meas[i][f]}, {"model", model[i][f]}, {"residual", d},
-                                {"in_noise_units", in_noise}, {"traced", k != traced_f.end()}};
-    }
-    features[def_.train[i]] = jt;
-  }
+  const Eigen::VectorXd r = residual(noisy, sigma, &features);
   Json noise = Json::object();
   for (int f = 0; f < nf; ++f) noise[feature_names()[f]] = sigma[f];
   // trends of the residual over the tests: per ln(sigma3) and per e0
@@ -249,7 +262,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   Json trends = Json::object();
   for (int f = 0; f < nf; ++f) {
     std::vector<double> res(nt);
-    for (size_t i = 0; i < nt; ++i) res[i] = meas[i][f] - model[i][f];
+    for (size_t i = 0; i < nt; ++i) res[i] = features[def_.train[i]][feature_names()[f]]["residual"].get<double>();
     const double a = slope(lns3, res), b = slope(e0s, res);
     trends[feature_names()[f]] = {{"per_ln_sigma3", std::isfinite(a) ? Json(a) : Json(nullptr)},
                                   {"per_e0", std::isfinite(b) ? Json(b) : Json(nullptr)}};
@@ -345,10 +358,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     const TraceScore &a = tr.ranking.front(), &b = tr.ranking[k];
     if (a.explained - b.explained <= 2 * std::hypot(a.uncertainty, b.uncertainty)) alike.push_back(b.name);
   }
-  Json remaining = Json::array();
-  for (Eigen::Index i = 0; i < r.size(); ++i)
-    if (std::abs(r[i]) > 3)
-      remaining.push_back(def_.train[static_cast<size_t>(i) / nk] + ": " + feature_names()[traced_f[static_cast<size_t>(i) % nk]]);
+  const Json remaining = beyond_three(r);
 
   const Json params_json = parameter_uncertainty(dcols, params, m.x, dsteps);
 
@@ -485,6 +495,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   // fewer than two noise seeds: the mean paired gain per seed over all the seeds (with one
   // seed, any gain). Otherwise the effect is not named and the residual stays unexplained.
   Json gain_json = nullptr;
+  Json residual_after = nullptr;  // the named effect's refitted model's residual
   if (chosen) {
     const std::vector<double> from = loop_.seed_errors(noisy);
     if (!over_seeds.count(best)) over_seeds.emplace(best, loop_.evaluate(refits[best].model.train.settings, def_.train, seeds_));
@@ -541,12 +552,21 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                    refits[best].model.params.size());
       const FittedModel& a = refits[best].model;
       std::vector<double> steps;
+      const std::vector<double> sigma_after = feature_sigma(refit_eval);
       const Eigen::MatrixXd cols = parameter_columns(a.train.settings, a.fixed.size(), a.params, features_at(refit_eval),
-                                                     feature_sigma(refit_eval), &steps);
+                                                     sigma_after, &steps);
       const Json with_values = parameter_uncertainty(cols, a.params, a.x, steps);
       Json u = Json::object();
       for (auto it = with_values.begin(); it != with_values.end(); ++it) u[it.key()] = it.value()["uncertainty"];
       refits[best].json["uncertainty"] = u;
+      // what the named effect leaves: the refitted model's residual on the same seeds, in
+      // its own noise (a next round starts from this residual, read from the same runs)
+      const Eigen::VectorXd ra = residual(refit_eval, sigma_after, nullptr);
+      const ResidualSize size = residual_size(ra);
+      residual_after = {{"chi2_mean", size.chi2_mean}, {"max_abs", size.max_abs}, {"beyond_noise", size.beyond_noise},
+                        {"remaining", beyond_three(ra)}};
+      std::fprintf(stderr, "granlab calibrate: the residual with %s: mean r^2 %.2f, max |r| %.2f, %s\n", chosen->name.c_str(),
+                   size.chi2_mean, size.max_abs, size.beyond_noise ? "beyond the noise" : "within the noise");
     }
   }
   // a refit that does not earn its name leaves the residual unexplained, or within the
@@ -580,7 +600,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
                 {"declared_explained", tr.declared_explained}, {"ranking", ranking}, {"verdict", out.verdict},
                 {"projection_top", tr.verdict}, {"decided_by", refits.size() > 1 || by_refit || (!refits.empty() && !lowered) ? "refit" : "projection"},
                 {"refit_lowered_error", refits.empty() ? Json(nullptr) : Json(lowered)}, {"refit_choice", choice_json},
-                {"gain_over_seeds", gain_json},
+                {"gain_over_seeds", gain_json}, {"residual_after", residual_after},
                 {"refits", refits_json}, {"remaining", remaining}, {"alike_to_the_top", alike}, {"probes", probes}};
   if (!left_out.empty()) trace["left_out"] = left_out;
   Json traced_names = Json::array();
@@ -700,6 +720,14 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
   }
   out["rounds"] = rounds_json;
   out["stopped"] = stopped;
+  // what the final model leaves unexplained: the last round's residual after its named
+  // effect's refit, or the residual it traced where it named none (an effect the
+  // candidates stand in for only in part leaves one beyond the noise)
+  const Json& last = rounds.back().json["trace"];
+  out["residual_final"] = last["residual_after"].is_object()
+                              ? last["residual_after"]
+                              : Json{{"chi2_mean", last["chi2_mean"]}, {"max_abs", last["max_abs"]},
+                                     {"beyond_noise", last["beyond_noise"]}, {"remaining", last["remaining"]}};
 
   // the mapping of every test onto the model, from the runs themselves
   Json mapping = Json::object();
@@ -747,9 +775,13 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
   std::ofstream(tmp) << out.dump(2) << '\n';
   fs::rename(tmp, dir / "calibration.json");
   const std::string verdict = model.named.empty() ? rounds.back().verdict : joined(model.named, " then ");
-  std::fprintf(stderr, "granlab calibrate: verdict %s; stress-ratio RMS train %.4f -> %.4f, validate %.4f -> %.4f -> %s\n",
-               verdict.c_str(), ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va),
-               (dir / "calibration.json").c_str());
+  const Json& left_over = out["residual_final"];
+  std::string rest;
+  for (const Json& x : left_over["remaining"]) rest += (rest.empty() ? " (" : "; ") + x.get<std::string>();
+  if (!rest.empty()) rest += ")";
+  std::fprintf(stderr, "granlab calibrate: verdict %s, the residual left %s%s; stress-ratio RMS train %.4f -> %.4f, validate %.4f -> %.4f -> %s\n",
+               verdict.c_str(), left_over["beyond_noise"].get<bool>() ? "beyond the noise" : "within the noise", rest.c_str(),
+               ratio_rms(before), ratio_rms(after), ratio_rms(vb), ratio_rms(va), (dir / "calibration.json").c_str());
   return 0;
 }
 

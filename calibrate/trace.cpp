@@ -51,13 +51,22 @@ double reduction(const Eigen::VectorXd& r, const Eigen::MatrixXd& e, Eigen::Vect
 
 }  // namespace
 
+ResidualSize residual_size(const Eigen::VectorXd& r) {
+  ResidualSize s;
+  s.chi2_mean = r.size() ? r.squaredNorm() / static_cast<double>(r.size()) : 0;
+  s.max_abs = r.size() ? r.cwiseAbs().maxCoeff() : 0;
+  s.beyond_noise = s.chi2_mean > 2 || s.max_abs > 3;
+  return s;
+}
+
 TraceResult trace_residual(const Eigen::VectorXd& r, const Eigen::MatrixXd& declared, const WeightBounds& bounds,
                            const std::vector<TraceCandidate>& candidates, uint64_t seed) {
   TraceResult out;
   const double n2 = r.squaredNorm();
-  out.chi2_mean = r.size() ? n2 / static_cast<double>(r.size()) : 0;
-  out.max_abs = r.size() ? r.cwiseAbs().maxCoeff() : 0;
-  out.beyond_noise = out.chi2_mean > 2 || out.max_abs > 3;
+  const ResidualSize size = residual_size(r);
+  out.chi2_mean = size.chi2_mean;
+  out.max_abs = size.max_abs;
+  out.beyond_noise = size.beyond_noise;
   out.declared_explained = n2 > 0 ? 1 - unexplained_norm2(r, declared, bounds) / n2 : 0;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0, 1);

@@ -58,6 +58,15 @@ struct TraceResult {
   std::string verdict;
 };
 
+// The size of a residual in noise units: mean r^2, max |r_i|, and whether it is beyond
+// the noise as a whole (mean r^2 > 2 or max |r_i| > 3); 0, 0, false for an empty one.
+struct ResidualSize {
+  double chi2_mean = 0;
+  double max_abs = 0;
+  bool beyond_noise = false;
+};
+ResidualSize residual_size(const Eigen::VectorXd& r);
+
 // The bounds of the declared columns' weights: [lo, hi] per column (lo <= 0 <= hi).
 using WeightBounds = std::vector<std::pair<double, double>>;
 

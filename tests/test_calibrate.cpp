@@ -476,6 +476,7 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   CHECK(e["after"]["train"]["overall"].get<double>() <= e["before"]["train"]["overall"].get<double>() / 3);
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
   CHECK(c["stress_ratio_rms"]["train"]["after"].get<double>() < c["stress_ratio_rms"]["train"]["before"].get<double>() / 2);
+  CHECK(c["residual_final"]["beyond_noise"] == false);  // rolling resistance leaves the residual within the noise
   CHECK(fs::exists(d / "cal" / "report.html"));
   CHECK(fs::exists(d / "cal" / "plots" / "test_rolling_200kPa.png"));
   const std::string result = read_text(d / "cal" / "calibration.json");
@@ -847,6 +848,19 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
   CHECK(e["after"]["train"]["overall"] == rounds[1]["train_error"]["after"]);
   CHECK(e["after"]["train"]["overall"].get<double>() < e["before"]["train"]["overall"].get<double>() / 5);
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 4);
+  // what a named effect leaves is the next round's residual, read from the same runs: the
+  // first effect leaves the second beyond the noise, both leave the residual within it
+  for (size_t k = 0; k < 2; ++k) {
+    const Json& after = rounds[k]["trace"].is_object() ? rounds[k]["trace"]["residual_after"] : c["trace"]["residual_after"];
+    const Json& next = rounds[k + 1]["trace"];
+    CHECK(after["chi2_mean"] == next["chi2_mean"]);
+    CHECK(after["max_abs"] == next["max_abs"]);
+    CHECK(after["beyond_noise"] == next["beyond_noise"]);
+    CHECK(after["remaining"] == next["remaining"]);
+  }
+  CHECK(c["trace"]["residual_after"]["beyond_noise"] == true);
+  CHECK(c["residual_final"] == rounds[1]["trace"]["residual_after"]);
+  CHECK(c["residual_final"]["beyond_noise"] == false);
 
   // one round (the default): the first effect alone, the errors after are its refit's
   const Json one = calibrate_surrogate("two_effects_one_round", hidden_rolling_and_clumps, [](Json&) {});
@@ -855,12 +869,21 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
   CHECK(one["stopped"] == "the rounds asked for are done");
   CHECK(one["errors"]["after"]["train"]["overall"] == rounds[0]["train_error"]["after"]);
   CHECK(one["trace"] == c["trace"]);
+  // and what it leaves is said: beyond the noise, the second effect's features named
+  CHECK(one["residual_final"] == c["trace"]["residual_after"]);
+  CHECK(one["residual_final"]["beyond_noise"] == true);
+  const std::string page = read_text(fs::path(one["calibration_file"].get<std::string>()).parent_path() / "out" / "report.html");
+  CHECK(page.find("refitted, the residual is <b>beyond</b> the noise") != std::string::npos);
+  CHECK(page.find("<h2>The tests on the model</h2>") != std::string::npos);
+  CHECK(page.find("<tr><td>100kPa</td><td>train</td><td>100</td>") != std::string::npos);  // its mapping row
   // a single hidden effect: named in round 1, round 2 finds the residual within the noise
   const Json single = calibrate_surrogate("one_effect", [](Json& m) { m["material"]["rolling_friction"] = 0.3; },
                                           [](Json& cal) { cal["rounds"] = 3; });
   CHECK(single["verdicts"] == Json::array({"rolling_resistance"}));
   REQUIRE(single["rounds"].size() == 2);
   CHECK(single["rounds"][1]["verdict"] == "none");
+  CHECK(single["trace"]["residual_after"]["beyond_noise"] == false);
+  CHECK(single["residual_final"] == single["trace"]["residual_after"]);
 }
 
 TEST_CASE("an effect that takes a declared parameter's place: Hertz-Mindlin contacts where a linear kn is fitted",
