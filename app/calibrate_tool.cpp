@@ -588,8 +588,11 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     }
     refits_json.push_back(j);
   }
-  if (lowering.size() > 1)
+  if (lowering.size() > 1 && chosen)
     std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, %s is named\n",
+                 refits.size(), out.verdict.c_str());
+  else if (lowering.size() > 1)
+    std::fprintf(stderr, "granlab calibrate: the trace did not tell %zu candidates apart; refitted, none is named: %s\n",
                  refits.size(), out.verdict.c_str());
   if (!refits.empty() && !lowered)
     std::fprintf(stderr, "granlab calibrate: no refit lowered the fitted model's train error (%.4f; the best refit, %s, %.4f): %s\n",
