@@ -327,6 +327,22 @@ TEST_CASE("the trace names a planted effect, none for noise, unexplained for wha
   const Eigen::VectorXd shift = 5 * declared.col(0);
   CHECK(unexplained_norm2(shift, declared, bounds) == Approx(16.0 * m).epsilon(1e-9));
   CHECK(unexplained_norm2(shift, declared) == Approx(0).margin(1e-9));
+  // the residual's size: beyond the noise by its mean square (over 2) or by one entry
+  // (over 3); the trace's is the same
+  Eigen::VectorXd r3(3);
+  r3 << 1, 2, -2.5;  // mean r^2 11.25 / 3 = 3.75, max 2.5
+  CHECK(residual_size(r3).chi2_mean == Approx(3.75));
+  CHECK(residual_size(r3).max_abs == 2.5);
+  CHECK(residual_size(r3).beyond_noise);
+  Eigen::VectorXd r6(6);
+  r6 << 0.1, -3.2, 0.1, 0.1, 0.1, 0.1;  // mean r^2 1.72, one entry past 3
+  CHECK(residual_size(r6).chi2_mean < 2);
+  CHECK(residual_size(r6).beyond_noise);
+  r3 << 1, -1.2, 1.1;  // within: mean r^2 1.28, max 1.2
+  CHECK_FALSE(residual_size(r3).beyond_noise);
+  CHECK(residual_size(Eigen::VectorXd()).chi2_mean == 0);
+  CHECK(residual_size(noise).chi2_mean == quiet.chi2_mean);
+  CHECK(residual_size(noise).max_abs == quiet.max_abs);
 }
 
 TEST_CASE("between alike refits, a lower error within the seeds' scatter leaves the projection's top", "[calibrate]") {
