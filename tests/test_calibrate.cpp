@@ -867,7 +867,8 @@ TEST_CASE("two hidden effects are traced round after round: each named once, the
   // what a named effect leaves is the next round's residual, read from the same runs: the
   // first effect leaves the second beyond the noise, both leave the residual within it
   for (size_t k = 0; k < 2; ++k) {
-    const Json& after = rounds[k]["trace"].is_object() ? rounds[k]["trace"]["residual_after"] : c["trace"]["residual_after"];
+    // (round 1's trace is the top-level one)
+    const Json& after = k == 0 ? c["trace"]["residual_after"] : rounds[k]["trace"]["residual_after"];
     const Json& next = rounds[k + 1]["trace"];
     CHECK(after["chi2_mean"] == next["chi2_mean"]);
     CHECK(after["max_abs"] == next["max_abs"]);
