@@ -67,10 +67,13 @@ double confining_stress(const Json& config) {
   return stress;
 }
 
-// "walls" or "membrane": what held sigma3 while shearing (the shear stage's sigma3_boundary).
+// "walls" or "membrane": what held sigma3 while shearing (the shear stage's sigma3_boundary),
+// with "+ sigma2 membrane" where a membrane held the sigma2 faces as well.
 std::string sigma3_faces(const Json& config) {
   const Json* s = shear_stage(config);
-  return s ? s->value("sigma3_boundary", std::string("walls")) : "-";
+  if (!s) return "-";
+  const std::string faces = s->value("sigma3_boundary", std::string("walls"));
+  return s->value("sigma2_boundary", std::string("walls")) == "membrane" ? faces + " + sigma2 membrane" : faces;
 }
 
 // The grains' rolling friction mu_r (engine/material.hpp; 0: no rolling resistance).

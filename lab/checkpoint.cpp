@@ -45,8 +45,10 @@ void save_run_state(StateWriter& out, const Bench& b, long next_step) {
   out.put(b.sum), out.put(b.ref), out.put(b.rate_now), out.put(b.stage), out.put(b.consolidation_stress);
   out.put(b.seconds_before + b.elapsed());
   put_stage_state(out, b.state);
-  out.put(b.membrane.has_value());
-  if (b.membrane) b.membrane->save(out);
+  for (const std::optional<PressureMembrane>* m : {&b.membrane, &b.membrane2}) {
+    out.put(m->has_value());
+    if (*m) (*m)->save(out);
+  }
   out.put(next_step);
 }
 
@@ -59,7 +61,8 @@ RunSummary resume_stages(const RunDef& def, Specimen& sp, const RunCallbacks& cb
   in.get(bench.sum), in.get(bench.ref), in.get(bench.rate_now), in.get(bench.stage), in.get(bench.consolidation_stress);
   in.get(bench.seconds_before);
   get_stage_state(in, bench.state);
-  if (in.get<bool>()) bench.membrane.emplace(PressureMembrane::load(in));
+  for (std::optional<PressureMembrane>* m : {&bench.membrane, &bench.membrane2})
+    if (in.get<bool>()) m->emplace(PressureMembrane::load(in));
   in.get(bench.state.n);
   if (!in.done()) throw std::runtime_error("checkpoint: bytes left over");
   return run_from(bench, true);

@@ -112,7 +112,9 @@ struct RelaxationDef {
   bool operator==(const RelaxationDef&) const = default;
 };
 
-enum class Sigma3Boundary { walls, membrane };
+// What holds a lateral axis's stress: its two rigid walls under the servo, or a cell
+// pressure on a flexible membrane that replaces them (lab/membrane.hpp).
+enum class FaceBoundary { walls, membrane };
 
 // The membrane (lab/membrane.hpp) on the sigma3 faces, laid on at a consolidation (the
 // specimen beds into it under the cell pressure before shearing) or at the shear stage.
@@ -125,7 +127,7 @@ struct ConsolidationDef {
   long max_steps = kStageMaxSteps;
   // membrane: the X3 walls give way to the membrane at `stress`, the others are servoed;
   // the shear stage after it keeps that membrane
-  Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
+  FaceBoundary sigma3_boundary = FaceBoundary::walls;
   double membrane_cell = 0.5;  // d50
   bool operator==(const ConsolidationDef&) const = default;
 };
@@ -146,8 +148,14 @@ struct ShearDef {
   // whose inertial transient overshoots the stress for the first tenths of a percent)
   double ramp_strain = 0;
   long max_steps = kStageMaxSteps;  // reaching it ends the shearing normally
-  Sigma3Boundary sigma3_boundary = Sigma3Boundary::walls;
-  double membrane_cell = 0.5;  // d50, the membrane's cell size
+  FaceBoundary sigma3_boundary = FaceBoundary::walls;
+  // the X2 faces on a membrane too, whose pressure is the path's sigma2 (on the true
+  // triaxial paths sigma3 + b (sigma1 - sigma3) from the platens' stress at each step;
+  // lateral_stress: its sigma2): no face but the platens is then a rigid plane, so a band
+  // may cross the sigma2 faces as well (a flexible-boundary true triaxial cell). Laid on
+  // at the shear stage's start.
+  FaceBoundary sigma2_boundary = FaceBoundary::walls;
+  double membrane_cell = 0.5;  // d50, the membranes' cell size
   // constant_volume with a membrane: its pressure is servoed to hold the volume
   // (lab/shear.hpp), p = K (err + beta sum of err), K = volume_gain kn_max / d50
   double volume_gain = 1.0;

@@ -36,7 +36,14 @@ PressureMembrane::PressureMembrane(World& w, const WallBox& box, int axis, doubl
     w.walls[wall_of(box, axis_, f)].velocity = 0;
   }
   owners_rebuild_ = w.rebuild_count;
-  w.point_loads.clear();
+  drop_loads(w, box);
+}
+
+// The point loads through this membrane's two walls are taken off, the others' kept in
+// their order (a second membrane's, on another axis).
+void PressureMembrane::drop_loads(World& w, const WallBox& box) const {
+  const int lo = wall_of(box, axis_, 0), hi = wall_of(box, axis_, 1);
+  std::erase_if(w.point_loads, [&](const PointLoad& l) { return l.through_wall == lo || l.through_wall == hi; });
 }
 
 // Calls cell(c) for each cell index c (within a face) whose square the outline of sub s,
@@ -153,7 +160,7 @@ void PressureMembrane::apply(World& w, const WallBox& box, double pressure) {
         for (int k = cand_start_[c]; k < cand_start_[c + 1]; ++k) t = std::max(t, top_of(cand_[k], f));
         top_[c] = t;
       }
-  w.point_loads.clear();
+  drop_loads(w, box);
   const Vec3 l = box_lengths(w, box);
   const std::array<double, 2> mean = mean_surface();
   for (int f = 0; f < 2; ++f) {

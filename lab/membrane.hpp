@@ -54,8 +54,10 @@ class PressureMembrane {
   // Takes over the two walls of `axis` (inactive from the next step on); `cell` in m;
   // `drape` in m (0: 0.05 of the largest sub-sphere radius).
   PressureMembrane(World& w, const WallBox& box, int axis, double cell, double drape = 0);
-  // Sets World::point_loads for the next step at pressure p (Pa) and moves the axis's
-  // walls with the mean surfaces. Call before each step.
+  // Sets its point loads in World::point_loads for the next step at pressure p (Pa) and
+  // moves the axis's walls with the mean surfaces. Call before each step. The loads of
+  // a membrane on another axis are left as they are: two membranes on two axes load a
+  // grain at an edge through both.
   void apply(World& w, const WallBox& box, double pressure);
   int axis() const { return axis_; }
   std::array<int, 2> cells() const { return {n_[0], n_[1]}; }
@@ -67,6 +69,7 @@ class PressureMembrane {
 
  private:
   PressureMembrane() = default;
+  void drop_loads(World& w, const WallBox& box) const;
   int axis_ = 2, a_ = 0, b_ = 1;       // the membrane's axis and the two axes along its faces
   std::array<int, 2> n_;   // cells along a_ and b_
   std::array<double, 2> offset_{0, 0};  // wall position minus mean surface, per face, when laid on

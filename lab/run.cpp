@@ -38,12 +38,15 @@ void check_membrane_stages(const RunDef& def) {
   for (size_t i = 0; i < def.stages.size(); ++i) {
     const auto* c = std::get_if<ConsolidationDef>(&def.stages[i]);
     const auto* sh = std::get_if<ShearDef>(&def.stages[i]);
-    const bool on = (c && c->sigma3_boundary == Sigma3Boundary::membrane) ||
-                    (sh && sh->sigma3_boundary == Sigma3Boundary::membrane);
+    const bool on = (c && c->sigma3_boundary == FaceBoundary::membrane) ||
+                    (sh && sh->sigma3_boundary == FaceBoundary::membrane);
     if (laid && !on)
       throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
                                   ") follows a consolidation on a membrane: only a consolidation or a shear stage on the membrane may");
     laid = laid || (c && on);
+    if (sh && sh->sigma2_boundary == FaceBoundary::membrane && !sh->true_triaxial() && sh->path != ShearPath::lateral_stress)
+      throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
+                                  "): a membrane on the sigma2 faces needs a stress-controlled path");
   }
 }
 

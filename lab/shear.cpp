@@ -68,9 +68,14 @@ void run_stage(Bench& bench, const ShearDef& s) {
     bench.rate_now = bench.rate_at(s.rate, st.sigma3);
     // a membrane replaces the sigma3 walls; laid on before the reference is taken (its
     // walls keep their positions, so the box and e0 are those of the consolidated specimen)
-    if (s.sigma3_boundary == Sigma3Boundary::membrane) {
+    if (s.sigma3_boundary == FaceBoundary::membrane) {
       if (!bench.membrane) bench.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
       bench.membrane->apply(w, box, st.sigma3);
+    }
+    // the sigma2 faces' membrane starts at the stress its walls held at the consolidation
+    if (s.sigma2_boundary == FaceBoundary::membrane) {
+      if (!bench.membrane2) bench.membrane2.emplace(w, box, 1, s.membrane_cell * sp.d50);
+      bench.membrane2->apply(w, box, s.path == ShearPath::lateral_stress ? *s.sigma2 : st.sigma3);
     }
     if (s.friction) {
       st.saved_params = w.pair_params;
@@ -117,6 +122,12 @@ void run_stage(Bench& bench, const ShearDef& s) {
     else
       servo3.update(w, box, sigma3, v_cap);
   };
+  auto hold_sigma2 = [&](double sigma2) {
+    if (bench.membrane2)
+      bench.membrane2->apply(w, box, sigma2);
+    else
+      servo2.update(w, box, sigma2, v_cap);
+  };
   for (long n = st.n;; ++n) {
     const Vec3 l = box_lengths(w, box);
     const double eps1 = (ref.lengths[0] - l[0]) / ref.lengths[0];
@@ -131,14 +142,14 @@ void run_stage(Bench& bench, const ShearDef& s) {
       case ShearPath::triaxial_compression:
       case ShearPath::triaxial_extension:
         hold_sigma3();
-        servo2.update(w, box, sigma3 + b_target * (sig[0] - sigma3), v_cap);
+        hold_sigma2(sigma3 + b_target * (sig[0] - sigma3));
         break;
       case ShearPath::plane_strain:
         set_axis_speed(w, box, 1, 0);
         hold_sigma3();
         break;
       case ShearPath::lateral_stress:
-        servo2.update(w, box, *s.sigma2, v_cap);
+        hold_sigma2(*s.sigma2);
         hold_sigma3();
         break;
       case ShearPath::constant_volume: {

@@ -306,7 +306,7 @@ void run_stage(Bench& b, const ConsolidationDef& s) {
   const bool resumed = b.state.begun;
   if (!resumed) {
     b.state.speed_cap = b.consolidation_cap(s.stress);
-    if (s.sigma3_boundary == Sigma3Boundary::membrane && !b.membrane) b.membrane.emplace(b.w, b.box, 2, s.membrane_cell * b.sp.d50);
+    if (s.sigma3_boundary == FaceBoundary::membrane && !b.membrane) b.membrane.emplace(b.w, b.box, 2, s.membrane_cell * b.sp.d50);
   }
   b.state.begun = true;
   if (!consolidate_to(b.w, b.box, s, b.def.servo, b.state.speed_cap, n, b.state.servo, resumed, recorder(b),

@@ -87,6 +87,7 @@ class Bench {
   double consolidation_stress = 0;  // Pa, of the last prepare or consolidation stage
   StageState state;                 // of the running stage
   std::optional<PressureMembrane> membrane;  // on the sigma3 faces, once laid on (kept to the end)
+  std::optional<PressureMembrane> membrane2;  // on the sigma2 faces, laid on by a shear stage
   double seconds_before = 0;        // wall seconds of the sessions before a resume
 
   void record() const;  // a macro row of the state now

@@ -169,6 +169,14 @@ TEST_CASE("a constant-volume run on a membrane laid on at consolidation, killed 
   kill_three_times_and_compare(test::scratch("checkpoint", "cv_membrane"), c);
 }
 
+TEST_CASE("a true triaxial run on membranes over the sigma2 and sigma3 faces, killed three times, resumes to the same bytes",
+          "[checkpoint][membrane]") {
+  Json c = test::small_run(R"({"type": "shear", "path": "true_triaxial", "b": 0.75, "axial_strain": 0.006,
+                               "sigma3_boundary": "membrane", "sigma2_boundary": "membrane"})");
+  c["output"]["checkpoint_every"] = {{"steps", 1000}};
+  kill_three_times_and_compare(test::scratch("checkpoint", "sigma2_membrane"), c);
+}
+
 TEST_CASE("a prepare stage killed in its trials resumes to the bytes of one never interrupted", "[checkpoint]") {
   // the lab tests' spheres prepared to the middle of their void ratio range (0.868 to
   // 0.891 between compaction friction 0 and 0.5: a bisection of a few trials), then

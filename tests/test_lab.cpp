@@ -223,6 +223,16 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
         {Json{{"type", "shear"}, {"path", "plane_strain"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
               {"volume_integral", 0.01}},
          "/stages/3/volume_integral:"},
+        // the sigma2 faces on a membrane need a path that controls their stress
+        {Json{{"type", "shear"}, {"path", "plane_strain"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"sigma2_boundary", "membrane"}},
+         "/stages/3/sigma2_boundary:"},
+        {Json{{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"sigma2_boundary", "membrane"}},
+         "/stages/3/sigma2_boundary:"},
+        {Json{{"type", "shear"}, {"path", "constant_volume"}, {"axial_strain", 0.01}, {"sigma3_boundary", "membrane"},
+              {"sigma2_boundary", "rubber"}},
+         "/stages/3/sigma2_boundary:"},
     };
     for (const Bad& k : bad) {
       Json c = cv;

@@ -206,7 +206,7 @@ TEST_CASE("a point load accelerates a free sphere at F / m, turns it by (x - c) 
 
 TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactly, b, and the Love-Weber stress", "[membrane][lab]") {
   ShearDef shear = test::shear_def(ShearPath::true_triaxial, 0.02, 0.5);
-  shear.sigma3_boundary = Sigma3Boundary::membrane;
+  shear.sigma3_boundary = FaceBoundary::membrane;
   const RunDef def = test::small_run_def(shear);
   auto run = [&](int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) {
     const int saved = omp_get_max_threads();
@@ -260,11 +260,71 @@ TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactl
   }
 }
 
+TEST_CASE("true triaxial with membranes on the sigma2 and sigma3 faces holds sigma2 = sigma3 + b (sigma1 - sigma3) and the Love-Weber stress",
+          "[membrane][lab]") {
+  ShearDef shear = test::shear_def(ShearPath::true_triaxial, 0.02, 0.5);
+  shear.sigma3_boundary = FaceBoundary::membrane;
+  shear.sigma2_boundary = FaceBoundary::membrane;
+  const RunDef def = test::small_run_def(shear);
+  auto run = [&](int threads, std::vector<MacroState>& shear_rows) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    Specimen sp = build_specimen(def);
+    RunCallbacks cb;
+    cb.record = [&](const MacroRow& r) {
+      if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear_rows.push_back(r.state);
+    };
+    run_stages(def, sp, cb);
+    omp_set_num_threads(saved);
+    return sp;
+  };
+  std::vector<MacroState> rows, rows2;
+  Specimen sp = run(2, rows);
+  REQUIRE(rows.size() > 20);
+  CHECK(rows.front().eps.norm() == 0);  // both laid on where the walls were
+  std::vector<double> s2_err;
+  double s3_err = 0, lw2 = 0, s2 = 0;
+  int n = 0;
+  for (const MacroState& m : rows)
+    if (m.eps[0] > 0.005) {
+      s3_err = std::max(s3_err, std::abs(m.sigma[2] / 1e5 - 1));
+      s2_err.push_back(std::abs(m.sigma[1] / (1e5 + 0.5 * (m.sigma[0] - 1e5)) - 1));
+      lw2 += m.lw_sigma[1], s2 += m.sigma[1], ++n;
+    }
+  REQUIRE(n > 10);
+  std::sort(s2_err.begin(), s2_err.end());
+  INFO("sigma3 error max " << s3_err << ", sigma2 error against the path's median " << s2_err[s2_err.size() / 2]
+                           << ", Love-Weber sigma2 mean " << lw2 / n << " Pa against the membrane's " << s2 / n);
+  CHECK(s3_err < 1e-4);
+  // sigma2 follows the platens' stress of the step before: the records' means agree
+  // within the platens' change over one step
+  CHECK(s2_err[s2_err.size() / 2] < 0.01);
+  CHECK(rows.back().sigma[1] > 1.1e5);  // it rose with sigma1, off the consolidation's stress
+  // the grains carry what both membranes put on them: point loads through the walls of
+  // both axes, whose walls no longer touch a grain
+  const World& w = *sp.world;
+  for (int axis : {1, 2})
+    for (int wall : {sp.box.lo[axis], sp.box.hi[axis]}) {
+      INFO("axis " << axis << ", wall " << wall);
+      CHECK(std::any_of(w.point_loads.begin(), w.point_loads.end(), [&](const PointLoad& l) { return l.through_wall == wall; }));
+      CHECK(w.wall_contact_count[wall] == 0);
+    }
+  CHECK(std::abs(lw2 / s2 - 1) < 0.05);
+  const Energy& e = sp.world->energy;
+  CHECK(std::abs(e.balance_error()) < 0.01 * (std::abs(e.wall_work) + std::abs(e.external_work)));
+  run(1, rows2);
+  REQUIRE(rows2.size() == rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    CHECK(macro_values(rows2[i]) == macro_values(rows[i]));
+    if (macro_values(rows2[i]) != macro_values(rows[i])) break;
+  }
+}
+
 TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure servo holds V0 and follows the rigid walls' path",
           "[membrane][lab]") {
   ShearDef shear = test::shear_def(ShearPath::constant_volume, 0.02);
   shear.plane_strain = true;
-  shear.sigma3_boundary = Sigma3Boundary::membrane;
+  shear.sigma3_boundary = FaceBoundary::membrane;
   // four-sphere clumps: a dense packing of them dilates (one of spheres liquefies at
   // constant volume, and a membrane cannot pull)
   auto specimen = [](RunDef d) {
@@ -272,7 +332,7 @@ TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure 
     return d;
   };
   RunDef def = specimen(test::small_run_def(shear));
-  std::get<ConsolidationDef>(def.stages[2]).sigma3_boundary = Sigma3Boundary::membrane;
+  std::get<ConsolidationDef>(def.stages[2]).sigma3_boundary = FaceBoundary::membrane;
   struct Result {
     std::vector<MacroState> consolidation, shear;
     RunSummary sum;
@@ -332,7 +392,7 @@ TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure 
   CHECK(std::abs(me.sin_phi - re.sin_phi) < 0.03);
   // the lab refuses a stage after the membrane's consolidation that would not use it
   RunDef on_walls = def;
-  std::get<ShearDef>(on_walls.stages[3]).sigma3_boundary = Sigma3Boundary::walls;
+  std::get<ShearDef>(on_walls.stages[3]).sigma3_boundary = FaceBoundary::walls;
   Specimen none = build_specimen(on_walls);
   CHECK_THROWS_WITH(run_stages(on_walls, none, {}), Catch::Contains("stage 3 (shear constant_volume) follows a consolidation on a membrane"));
   // the same bits on one thread

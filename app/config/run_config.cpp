@@ -176,8 +176,8 @@ ConsolidationDef read_consolidation(const JsonNode& n) {
   n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "alpha", "beta", "max_steps", "sigma3_boundary",
                 "membrane_cell"});
   ConsolidationDef s;
-  if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = Sigma3Boundary::membrane;
-  if (n.has("membrane_cell") && s.sigma3_boundary != Sigma3Boundary::membrane)
+  if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = FaceBoundary::membrane;
+  if (n.has("membrane_cell") && s.sigma3_boundary != FaceBoundary::membrane)
     throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
   s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
   s.alpha = n.number_in("alpha", s.alpha, 0, 10, true);
@@ -191,7 +191,7 @@ ConsolidationDef read_consolidation(const JsonNode& n) {
 
 ShearDef read_shear(const JsonNode& n) {
   n.allow_only({"type", "path", "b", "plane_strain", "sigma2", "sigma3", "strain_rate", "inertial_number",
-                "axial_strain", "max_steps", "sigma3_boundary", "membrane_cell", "volume_gain",
+                "axial_strain", "max_steps", "sigma3_boundary", "sigma2_boundary", "membrane_cell", "volume_gain",
                 "volume_integral", "friction", "ramp_strain"});
   ShearDef s;
   static const ShearPath paths[] = {ShearPath::true_triaxial, ShearPath::triaxial_compression,
@@ -214,16 +214,24 @@ ShearDef read_shear(const JsonNode& n) {
     throw ConfigError(n.child_path("sigma2"), "only for path lateral_stress");
   if (n.has("sigma2")) s.sigma2 = n.number_in("sigma2", 0, 0, 1e12, true);
   if (n.has("sigma3")) s.sigma3 = n.number_in("sigma3", 0, 0, 1e12, true);
-  if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = Sigma3Boundary::membrane;
-  const bool membrane = s.sigma3_boundary == Sigma3Boundary::membrane;
+  if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = FaceBoundary::membrane;
+  const bool membrane = s.sigma3_boundary == FaceBoundary::membrane;
   const bool servoed_volume = membrane && s.path == ShearPath::constant_volume;
   for (const char* key : {"volume_gain", "volume_integral"})
     if (n.has(key) && !servoed_volume)
       throw ConfigError(n.child_path(key), "only for path constant_volume with \"sigma3_boundary\": \"membrane\"");
   s.volume_gain = n.number_in("volume_gain", s.volume_gain, 0, 100, true);
   s.volume_integral = n.number_in("volume_integral", s.volume_integral, 0, 1);
-  if (n.has("membrane_cell") && !membrane)
-    throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
+  if (n.choice("sigma2_boundary", "walls", {"walls", "membrane"}) == "membrane") {
+    if (!s.true_triaxial() && s.path != ShearPath::lateral_stress)
+      throw ConfigError(n.child_path("sigma2_boundary"),
+                        "a membrane on the sigma2 faces only on the stress-controlled paths (true_triaxial, "
+                        "triaxial_compression, triaxial_extension, lateral_stress): path " + path +
+                            " moves the X2 walls itself");
+    s.sigma2_boundary = FaceBoundary::membrane;
+  }
+  if (n.has("membrane_cell") && !membrane && s.sigma2_boundary != FaceBoundary::membrane)
+    throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\" or \"sigma2_boundary\": \"membrane\"");
   s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
   s.rate = read_rate(n);
   s.axial_strain = n.number_in("axial_strain", s.axial_strain, 0, 0.9, true);
@@ -274,8 +282,8 @@ RunDef read_run(const Json& json) {
     const auto* c = std::get_if<ConsolidationDef>(&st);
     const auto* sh = std::get_if<ShearDef>(&st);
     if (membrane_cell) {
-      const bool on_membrane = (c && c->sigma3_boundary == Sigma3Boundary::membrane) ||
-                               (sh && sh->sigma3_boundary == Sigma3Boundary::membrane);
+      const bool on_membrane = (c && c->sigma3_boundary == FaceBoundary::membrane) ||
+                               (sh && sh->sigma3_boundary == FaceBoundary::membrane);
       if (!on_membrane)
         throw ConfigError(stages.child_path(i),
                           "follows a consolidation on a membrane: only a consolidation or a shear stage with \"sigma3_boundary\": \"membrane\" may");
@@ -284,7 +292,7 @@ RunDef read_run(const Json& json) {
       if (node.has("membrane_cell") && cell != *membrane_cell)
         throw ConfigError(node.child_path("membrane_cell"), "the membrane laid on at the consolidation keeps its cells (" +
                                                                 Json(*membrane_cell).dump() + " d50)");
-    } else if (c && c->sigma3_boundary == Sigma3Boundary::membrane) {
+    } else if (c && c->sigma3_boundary == FaceBoundary::membrane) {
       membrane_cell = c->membrane_cell;
     }
   }

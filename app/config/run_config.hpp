@@ -55,14 +55,17 @@
 //    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
 //    bool) | "lateral_stress" (with "sigma2", "sigma3"),
 //    "strain_rate": 1/s | "inertial_number": I, "axial_strain": 0.2, "max_steps": N,
-//    "sigma3_boundary": "walls" | "membrane", "membrane_cell": 0.5 (d50),
+//    "sigma3_boundary": "walls" | "membrane", "sigma2_boundary": "walls" | "membrane"
+//    (stress-controlled paths only), "membrane_cell": 0.5 (d50),
 //    "volume_gain": 1, "volume_integral": 1e-2 (constant volume on a membrane),
 //    "friction": mu of the grains while shearing (the material's; the walls keep theirs)}
 // The shear stage holds sigma3 at the last consolidation stress unless "sigma3" is given:
 // with its two rigid walls under the servo ("walls", the default), or as a cell pressure
 // on a flexible membrane that replaces them ("membrane", lab/membrane.hpp, with
 // cells of membrane_cell d50), as in Lade's cubical apparatus. At constant volume the
-// membrane's pressure is servoed to hold the volume (lab/shear.hpp).
+// membrane's pressure is servoed to hold the volume (lab/shear.hpp). "sigma2_boundary":
+// "membrane" lays a second membrane on the X2 faces at the shear stage's start, its
+// pressure sigma2 (a flexible-boundary true triaxial cell: only the platens are rigid).
 #pragma once
 
 #pragma once
