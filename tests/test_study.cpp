@@ -62,7 +62,9 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
                    {"examples/seed_study/plane_strain_rolling.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_tall.json", "plane_strain", 8},
                    {"examples/seed_study/plane_strain_20.json", "plane_strain", 8},
-                   {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8}};
+                   {"examples/seed_study/plane_strain_thick.json", "plane_strain", 8},
+                   // the b sweep with the sigma2 faces on a membrane too (session 35)
+                   {"examples/seed_study/b_sweep_sigma2_membrane.json", "b_sweep", 40}};
   for (const auto& c : campaigns) {
     INFO(c.file);
     CHECK(expand_campaign(read_json_file((kSource / c.file).string())).size() == c.runs);
@@ -80,6 +82,17 @@ TEST_CASE("the seed study's campaigns read, one short run of each completes, and
     rolling["stages"][0].erase("rolling_friction");
     for (Json* c : {&base, &rolling}) c->erase("name"), c->erase("description");
     CHECK(rolling == base);
+  }
+
+  {
+    // the sigma2 membrane's b sweep is the study's, its shear's X2 faces on a membrane:
+    // the same preparation, so each of its runs pairs with the study's of that seed and b
+    const std::string dir = (kSource / "examples" / "seed_study").string() + "/";
+    Json base = read_json_file(dir + "b_sweep_rolling_03.json"), m = read_json_file(dir + "b_sweep_sigma2_membrane.json");
+    CHECK(m["stages"][2]["sigma2_boundary"] == "membrane");
+    m["stages"][2].erase("sigma2_boundary");
+    for (Json* c : {&base, &m}) c->erase("name"), c->erase("description"), c->erase("sweep");
+    CHECK(m == base);
   }
 
   const fs::path root = test::scratch("study", "short");
