@@ -53,6 +53,21 @@ struct EightSpheres {
   }
 };
 
+// Runs `def` on `threads` threads: its shear stage's records into `shear_rows`, its
+// summary into `sum`; returns the specimen as the run left it.
+Specimen run_shear(const RunDef& def, int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  Specimen sp = build_specimen(def);
+  RunCallbacks cb;
+  cb.record = [&](const MacroRow& r) {
+    if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear_rows.push_back(r.state);
+  };
+  sum = run_stages(def, sp, cb);
+  omp_set_num_threads(saved);
+  return sp;
+}
+
 }  // namespace
 
 TEST_CASE("a membrane loads the outermost grain of each cell with p A / n at its top, and its walls read p", "[membrane]") {
@@ -208,18 +223,7 @@ TEST_CASE("true triaxial with a membrane on the sigma3 faces holds sigma3 exactl
   ShearDef shear = test::shear_def(ShearPath::true_triaxial, 0.02, 0.5);
   shear.sigma3_boundary = FaceBoundary::membrane;
   const RunDef def = test::small_run_def(shear);
-  auto run = [&](int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) {
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(threads);
-    Specimen sp = build_specimen(def);
-    RunCallbacks cb;
-    cb.record = [&](const MacroRow& r) {
-      if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear_rows.push_back(r.state);
-    };
-    sum = run_stages(def, sp, cb);
-    omp_set_num_threads(saved);
-    return sp;
-  };
+  auto run = [&](int threads, std::vector<MacroState>& shear_rows, RunSummary& sum) { return run_shear(def, threads, shear_rows, sum); };
   std::vector<MacroState> rows, rows2;
   RunSummary s, s2;
   Specimen sp = run(2, rows, s);
@@ -266,18 +270,8 @@ TEST_CASE("true triaxial with membranes on the sigma2 and sigma3 faces holds sig
   shear.sigma3_boundary = FaceBoundary::membrane;
   shear.sigma2_boundary = FaceBoundary::membrane;
   const RunDef def = test::small_run_def(shear);
-  auto run = [&](int threads, std::vector<MacroState>& shear_rows) {
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(threads);
-    Specimen sp = build_specimen(def);
-    RunCallbacks cb;
-    cb.record = [&](const MacroRow& r) {
-      if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear_rows.push_back(r.state);
-    };
-    run_stages(def, sp, cb);
-    omp_set_num_threads(saved);
-    return sp;
-  };
+  RunSummary sum;
+  auto run = [&](int threads, std::vector<MacroState>& shear_rows) { return run_shear(def, threads, shear_rows, sum); };
   std::vector<MacroState> rows, rows2;
   Specimen sp = run(2, rows);
   REQUIRE(rows.size() > 20);
