@@ -126,8 +126,11 @@ struct ConsolidationDef {
   double beta = 0;         // integral factor
   long max_steps = kStageMaxSteps;
   // membrane: the X3 walls give way to the membrane at `stress`, the others are servoed;
-  // the shear stage after it keeps that membrane
+  // the shear stage after it keeps that membrane. sigma2_boundary: the X2 walls likewise
+  // (a flexible-boundary cell consolidated on its membranes, so that the specimen beds
+  // into them before it is sheared)
   FaceBoundary sigma3_boundary = FaceBoundary::walls;
+  FaceBoundary sigma2_boundary = FaceBoundary::walls;
   double membrane_cell = 0.5;  // d50
   bool operator==(const ConsolidationDef&) const = default;
 };
@@ -153,7 +156,7 @@ struct ShearDef {
   // triaxial paths sigma3 + b (sigma1 - sigma3) from the platens' stress at each step;
   // lateral_stress: its sigma2): no face but the platens is then a rigid plane, so a band
   // may cross the sigma2 faces as well (a flexible-boundary true triaxial cell). Laid on
-  // at the shear stage's start.
+  // at the shear stage's start unless a consolidation laid it on.
   FaceBoundary sigma2_boundary = FaceBoundary::walls;
   double membrane_cell = 0.5;  // d50, the membranes' cell size
   // constant_volume with a membrane: its pressure is servoed to hold the volume

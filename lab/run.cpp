@@ -34,16 +34,19 @@ namespace {
 // A membrane laid on at a consolidation stays to the end of the run (Bench::membrane):
 // every stage after it must load the specimen through it.
 void check_membrane_stages(const RunDef& def) {
-  bool laid = false;
+  bool laid[2] = {false, false};  // the sigma3 faces' membrane, the sigma2 faces'
   for (size_t i = 0; i < def.stages.size(); ++i) {
     const auto* c = std::get_if<ConsolidationDef>(&def.stages[i]);
     const auto* sh = std::get_if<ShearDef>(&def.stages[i]);
-    const bool on = (c && c->sigma3_boundary == FaceBoundary::membrane) ||
-                    (sh && sh->sigma3_boundary == FaceBoundary::membrane);
-    if (laid && !on)
-      throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
-                                  ") follows a consolidation on a membrane: only a consolidation or a shear stage on the membrane may");
-    laid = laid || (c && on);
+    for (int k = 0; k < 2; ++k) {
+      const FaceBoundary f = c ? (k == 0 ? c->sigma3_boundary : c->sigma2_boundary)
+                               : sh ? (k == 0 ? sh->sigma3_boundary : sh->sigma2_boundary) : FaceBoundary::walls;
+      const bool on = f == FaceBoundary::membrane;
+      if (laid[k] && !on)
+        throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
+                                    ") follows a consolidation on a membrane: only a consolidation or a shear stage on the membrane may");
+      laid[k] = laid[k] || (c && on);
+    }
     if (sh && sh->sigma2_boundary == FaceBoundary::membrane && !sh->true_triaxial() && sh->path != ShearPath::lateral_stress)
       throw std::invalid_argument("stage " + std::to_string(i) + " (" + stage_label(def.stages[i]) +
                                   "): a membrane on the sigma2 faces needs a stress-controlled path");

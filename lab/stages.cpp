@@ -52,11 +52,12 @@ bool compact_to(World& w, const WallBox& box, double stress, double rate, Compac
 
 // Servo on all six walls until every wall stress is within the tolerance of the stress
 // and the unbalanced force index is below its threshold. False if the budget ran out.
-// `axes`: the servo of each axis (set up here unless `resumed`). With a membrane, its
-// axis carries the stress as a cell pressure instead of a servo.
+// `axes`: the servo of each axis (set up here unless `resumed`). With membranes (the
+// sigma3 faces', then the sigma2 faces'; null where none), their axes carry the stress
+// as a cell pressure instead of a servo.
 bool consolidate_to(World& w, const WallBox& box, const ConsolidationDef& c, const ServoDef& servo, double cap,
                     long& n, std::array<ServoAxis, 3>& axes, bool resumed, const StepHook& after_step,
-                    PressureMembrane* membrane = nullptr) {
+                    const std::array<PressureMembrane*, 2>& membranes = {nullptr, nullptr}) {
   if (!resumed) {
     axes = {ServoAxis{0, c.alpha, c.beta}, ServoAxis{1, c.alpha, c.beta}, ServoAxis{2, c.alpha, c.beta}};
     for (ServoAxis& a : axes) a.dashpot_in_gain = servo.dashpot_in_gain, a.feed_forward = servo.feed_forward;
@@ -72,8 +73,10 @@ bool consolidate_to(World& w, const WallBox& box, const ConsolidationDef& c, con
     }
     if (n >= c.max_steps) break;
     for (ServoAxis& a : axes)
-      if (!membrane || a.axis != membrane->axis()) a.update(w, box, c.stress, cap);
-    if (membrane) membrane->apply(w, box, c.stress);
+      if (std::none_of(membranes.begin(), membranes.end(), [&](const PressureMembrane* m) { return m && m->axis() == a.axis; }))
+        a.update(w, box, c.stress, cap);
+    for (PressureMembrane* m : membranes)
+      if (m) m->apply(w, box, c.stress);
     w.step();
     if (after_step) after_step(n);
   }
@@ -307,10 +310,11 @@ void run_stage(Bench& b, const ConsolidationDef& s) {
   if (!resumed) {
     b.state.speed_cap = b.consolidation_cap(s.stress);
     if (s.sigma3_boundary == FaceBoundary::membrane && !b.membrane) b.membrane.emplace(b.w, b.box, 2, s.membrane_cell * b.sp.d50);
+    if (s.sigma2_boundary == FaceBoundary::membrane && !b.membrane2) b.membrane2.emplace(b.w, b.box, 1, s.membrane_cell * b.sp.d50);
   }
   b.state.begun = true;
   if (!consolidate_to(b.w, b.box, s, b.def.servo, b.state.speed_cap, n, b.state.servo, resumed, recorder(b),
-                      b.membrane ? &*b.membrane : nullptr))
+                      {b.membrane ? &*b.membrane : nullptr, b.membrane2 ? &*b.membrane2 : nullptr}))
     b.fail("the wall stresses did not settle within the tolerance within max_steps");
   b.consolidation_stress = s.stress;
 }

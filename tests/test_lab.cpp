@@ -242,6 +242,18 @@ TEST_CASE("bad campaigns fail with exit status 2 and the JSON path", "[lab][camp
       CHECK(r.status == 2);
       CHECK(r.err.find(k.path) != std::string::npos);
     }
+    {
+      // membranes on the sigma2 faces laid on at the consolidation stay for the shear
+      Json two = good;
+      two["stages"][2]["sigma3_boundary"] = "membrane";
+      two["stages"][2]["sigma2_boundary"] = "membrane";
+      two["stages"][3]["sigma3_boundary"] = "membrane";
+      const CliResult r = granlab_run(two, out);
+      INFO(r.err);
+      CHECK(r.status == 2);
+      CHECK(r.err.find("/stages/3:") != std::string::npos);
+      CHECK(r.err.find("sigma2_boundary") != std::string::npos);
+    }
     Json cell = good;  // a consolidation's membrane cell without its membrane
     cell["stages"][2]["membrane_cell"] = 0.5;
     const CliResult r = granlab_run(cell, out);

@@ -314,6 +314,43 @@ TEST_CASE("true triaxial with membranes on the sigma2 and sigma3 faces holds sig
   }
 }
 
+TEST_CASE("a consolidation on membranes over the sigma2 and sigma3 faces carries the stress on both, and the shear keeps them",
+          "[membrane][lab]") {
+  RunDef def = test::small_run_def(test::shear_def(ShearPath::true_triaxial, 0.01, 1.0));
+  auto& c = std::get<ConsolidationDef>(def.stages[2]);
+  auto& sh = std::get<ShearDef>(def.stages[3]);
+  c.sigma3_boundary = c.sigma2_boundary = sh.sigma3_boundary = sh.sigma2_boundary = FaceBoundary::membrane;
+  std::vector<MacroState> consolidation, shear;
+  Specimen sp = build_specimen(def);
+  RunCallbacks cb;
+  cb.record = [&](const MacroRow& r) {
+    if (std::holds_alternative<ConsolidationDef>(def.stages[r.stage])) consolidation.push_back(r.state);
+    if (std::holds_alternative<ShearDef>(def.stages[r.stage])) shear.push_back(r.state);
+  };
+  run_stages(def, sp, cb);
+  REQUIRE(!consolidation.empty());
+  REQUIRE(shear.size() > 10);
+  // both membranes carry the cell pressure, off by the faces' change of area in one step;
+  // the platens are servoed to it within the tolerance
+  const MacroState& end = consolidation.back();
+  CHECK(end.sigma[1] == Approx(1e5).epsilon(1e-6));
+  CHECK(end.sigma[2] == Approx(1e5).epsilon(1e-6));
+  CHECK(std::abs(end.sigma[0] / 1e5 - 1) < 0.005);
+  CHECK(std::abs(end.lw_sigma.sum() / 3e5 - 1) < 0.05);
+  // the shear starts where the consolidation ended, on the same membranes: at b = 1 the
+  // sigma2 faces take the platens' stress
+  CHECK(shear.front().eps.norm() == 0);
+  std::vector<double> b_err;
+  for (const MacroState& m : shear)
+    if (m.eps[0] > 0.003) b_err.push_back(std::abs(m.sigma[1] / m.sigma[0] - 1));
+  REQUIRE(b_err.size() > 5);
+  std::sort(b_err.begin(), b_err.end());
+  INFO("sigma2 / sigma1 - 1, median " << b_err[b_err.size() / 2]);
+  CHECK(b_err[b_err.size() / 2] < 0.01);
+  CHECK(shear.back().sigma[1] > 1.2e5);
+  for (int wall : {sp.box.lo[1], sp.box.hi[1], sp.box.lo[2], sp.box.hi[2]}) CHECK(sp.world->wall_contact_count[wall] == 0);
+}
+
 TEST_CASE("constant volume on a membrane laid on at consolidation: the pressure servo holds V0 and follows the rigid walls' path",
           "[membrane][lab]") {
   ShearDef shear = test::shear_def(ShearPath::constant_volume, 0.02);

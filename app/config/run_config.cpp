@@ -174,11 +174,12 @@ RelaxationDef read_relaxation(const JsonNode& n) {
 
 ConsolidationDef read_consolidation(const JsonNode& n) {
   n.allow_only({"type", "stress", "tolerance", "max_unbalanced", "alpha", "beta", "max_steps", "sigma3_boundary",
-                "membrane_cell"});
+                "sigma2_boundary", "membrane_cell"});
   ConsolidationDef s;
   if (n.choice("sigma3_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma3_boundary = FaceBoundary::membrane;
-  if (n.has("membrane_cell") && s.sigma3_boundary != FaceBoundary::membrane)
-    throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\": \"membrane\"");
+  if (n.choice("sigma2_boundary", "walls", {"walls", "membrane"}) == "membrane") s.sigma2_boundary = FaceBoundary::membrane;
+  if (n.has("membrane_cell") && s.sigma3_boundary != FaceBoundary::membrane && s.sigma2_boundary != FaceBoundary::membrane)
+    throw ConfigError(n.child_path("membrane_cell"), "only with \"sigma3_boundary\" or \"sigma2_boundary\": \"membrane\"");
   s.membrane_cell = n.number_in("membrane_cell", s.membrane_cell, 0.05, 10, true);
   s.alpha = n.number_in("alpha", s.alpha, 0, 10, true);
   s.beta = n.number_in("beta", s.beta, 0, 1);
@@ -270,7 +271,8 @@ RunDef read_run(const Json& json) {
   const size_t ns = stages.expect_array();
   if (ns == 0) stages.fail("expected at least one stage");
   bool sheared = false;
-  std::optional<double> membrane_cell;  // a membrane laid on at a consolidation, with its cells
+  std::optional<double> membrane_cell;  // membranes laid on at a consolidation, with their cells
+  bool laid[2] = {false, false};        // on the sigma3 faces, on the sigma2 faces
   for (size_t i = 0; i < ns; ++i) {
     r.stages.push_back(read_stage(stages.at(i)));
     const StageDef& st = r.stages.back();
@@ -278,21 +280,26 @@ RunDef read_run(const Json& json) {
       if (sheared) throw ConfigError(stages.child_path(i), "one shear stage per run (sweep for more)");
       sheared = true;
     }
-    // once laid on, the membrane stays: what follows it must load the specimen through it
+    // once laid on, a membrane stays: what follows it must load the specimen through it
     const auto* c = std::get_if<ConsolidationDef>(&st);
     const auto* sh = std::get_if<ShearDef>(&st);
-    if (membrane_cell) {
-      const bool on_membrane = (c && c->sigma3_boundary == FaceBoundary::membrane) ||
-                               (sh && sh->sigma3_boundary == FaceBoundary::membrane);
-      if (!on_membrane)
-        throw ConfigError(stages.child_path(i),
-                          "follows a consolidation on a membrane: only a consolidation or a shear stage with \"sigma3_boundary\": \"membrane\" may");
+    const FaceBoundary faces[2] = {c ? c->sigma3_boundary : sh ? sh->sigma3_boundary : FaceBoundary::walls,
+                                   c ? c->sigma2_boundary : sh ? sh->sigma2_boundary : FaceBoundary::walls};
+    const char* const keys[2] = {"sigma3_boundary", "sigma2_boundary"};
+    for (int k = 0; k < 2; ++k)
+      if (laid[k] && faces[k] != FaceBoundary::membrane)
+        throw ConfigError(stages.child_path(i), std::string("follows a consolidation on a membrane: only a consolidation or a shear stage with \"") +
+                                                    keys[k] + "\": \"membrane\" may");
+    const bool lays = c && ((faces[0] == FaceBoundary::membrane && !laid[0]) || (faces[1] == FaceBoundary::membrane && !laid[1]));
+    if (membrane_cell && !lays) {
       const double cell = c ? c->membrane_cell : sh->membrane_cell;
       const JsonNode node = stages.at(i);
       if (node.has("membrane_cell") && cell != *membrane_cell)
         throw ConfigError(node.child_path("membrane_cell"), "the membrane laid on at the consolidation keeps its cells (" +
                                                                 Json(*membrane_cell).dump() + " d50)");
-    } else if (c && c->sigma3_boundary == FaceBoundary::membrane) {
+    }
+    if (lays) {
+      for (int k = 0; k < 2; ++k) laid[k] = laid[k] || faces[k] == FaceBoundary::membrane;
       membrane_cell = c->membrane_cell;
     }
   }

@@ -50,7 +50,9 @@
 //    once: neither a slab's thin axis nor the stress of moving grains ends it; lab/defs.hpp)}
 //   {"type": "relaxation", "max_unbalanced": 0.01, "max_steps": N}
 //   {"type": "consolidation", "stress": Pa, "tolerance": 0.005, "max_unbalanced": 0.01,
-//    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N}
+//    "alpha": 0.2, "beta": 0 (its servo), "max_steps": N, "sigma3_boundary" and
+//    "sigma2_boundary": "walls" | "membrane" (a membrane laid on here stays to the end),
+//    "membrane_cell": 0.5 (d50)}
 //   {"type": "shear", "path": "true_triaxial" (with "b") | "triaxial_compression" |
 //    "triaxial_extension" | "plane_strain" | "constant_volume" (with "plane_strain":
 //    bool) | "lateral_stress" (with "sigma2", "sigma3"),
@@ -64,8 +66,9 @@
 // on a flexible membrane that replaces them ("membrane", lab/membrane.hpp, with
 // cells of membrane_cell d50), as in Lade's cubical apparatus. At constant volume the
 // membrane's pressure is servoed to hold the volume (lab/shear.hpp). "sigma2_boundary":
-// "membrane" lays a second membrane on the X2 faces at the shear stage's start, its
-// pressure sigma2 (a flexible-boundary true triaxial cell: only the platens are rigid).
+// "membrane" lays a second membrane on the X2 faces at the shear stage's start (or keeps
+// the one a consolidation laid on), its pressure sigma2 (a flexible-boundary true
+// triaxial cell: only the platens are rigid).
 #pragma once
 
 #pragma once
