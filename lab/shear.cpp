@@ -72,7 +72,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
       if (!bench.membrane) bench.membrane.emplace(w, box, 2, s.membrane_cell * sp.d50);
       bench.membrane->apply(w, box, st.sigma3);
     }
-    // the sigma2 faces' membrane starts at the stress its walls held at the consolidation
+    // the sigma2 faces' membrane starts at the path's sigma2: the consolidation's stress on
+    // the true triaxial paths (sigma1 = sigma3 there), the stage's sigma2 on lateral_stress
     if (s.sigma2_boundary == FaceBoundary::membrane) {
       if (!bench.membrane2) bench.membrane2.emplace(w, box, 1, s.membrane_cell * sp.d50);
       bench.membrane2->apply(w, box, s.path == ShearPath::lateral_stress ? *s.sigma2 : st.sigma3);
