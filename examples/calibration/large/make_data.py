@@ -27,8 +27,9 @@ core, as a `granlab run` sweep.
               100, 200, 1600 kPa, on the hertz set's strains (hertz_soft_1000.json)
     hertz_soft_216  the soft Hertz-Mindlin grains on model_soft_216.json (216 spheres,
               recorded every 2 steps); 25, 100, 200, 1600 kPa, every 0.01 % up to 0.2 %
-              (as local strain transducers read a specimen: the contacts' stiffness shows
-              in the first tenth of a percent), then every 0.1 % (hertz_soft_216.json)
+              (what shows there is the platens' full-speed start at I = 5e-3, a stress
+              wave crossing the specimen, not the grains' elastic rise: CALIBRATION.md,
+              session 37), then every 0.1 % (hertz_soft_216.json)
     membrane_1000  a flexible sigma3 membrane in place of the two lateral walls on
               model_1000.json, sheared at friction 0.5; 100, 200, 300 kPa on the control's
               strains (membrane_1000.json)
