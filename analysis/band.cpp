@@ -452,6 +452,13 @@ BandReport detect_bands(const RotationField& f, const BandOptions& opt) {
   const bool x13 = rep.views[1].best.detected;
   const bool others = rep.views[0].best.detected || rep.views[2].best.detected;
   rep.pattern = x13 ? (others ? "pyramid" : "prism") : (others ? "other" : "none");
+  Vec3 lo = f.position.front(), hi = lo;
+  for (const Vec3& x : f.position) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  for (int a = 0; a < 3; ++a) rep.extent_d50[a] = (hi[a] - lo[a]) / rep.d50 + 1;
+  if (x13) {
+    const Band& b = rep.views[1].best;
+    rep.pattern_testable = rep.extent_d50[1] >= (b.width_d50 > 0 ? b.width_d50 : b.thickness_d50);
+  }
   return rep;
 }
 

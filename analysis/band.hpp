@@ -78,6 +78,12 @@
 // Pattern (3D): "pyramid" when a band is found in X1-X3 and in X2-X3 or X1-X2 (the seed
 // names X1-X3 and X2-X3; for b = 0 X2 and X3 are equivalent, so either second view
 // counts); "prism" when in X1-X3 only; "none" when in no view; "other" otherwise.
+// Both second views hold X2, so a specimen thinner across X2 than the X1-X3 band is wide
+// can show a band in X1-X3 alone: a prism by its shape, whatever the grains do. The
+// pattern then cannot tell a pyramid from a prism (pattern_testable false): the
+// specimen's span across X2 (the span its grains fill: their centroids' extent plus one
+// d50) must be at least that band's width (the fitted profile's FWHM where read, else its
+// slab). It is the least a second view needs, not a promise that one would show.
 #pragma once
 
 #include "../engine/world.hpp"
@@ -151,6 +157,8 @@ struct BandReport {
   std::array<ViewBands, 3> views; // X1-X2, X1-X3, X2-X3
   Band plane;                     // the 3D band plane
   std::string pattern;            // pyramid, prism, none, other
+  std::array<double, 3> extent_d50{};  // the span the grains fill along X1, X2, X3 (centroids' extent + 1), in d50
+  bool pattern_testable = false;  // an X1-X3 band was found and X2 spans at least its width (above)
   // The band used for inside/outside statistics: X1-X3's when found, else the plane's.
   const Band* chosen() const;
 };

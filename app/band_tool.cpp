@@ -208,6 +208,8 @@ Json run_band_analysis(const std::string& source, const std::string& out_dir, co
     j["views"][v.name] = jv;
   }
   j["pattern"] = rep.pattern;
+  j["extent_d50"] = rep.extent_d50;
+  j["pattern_testable"] = rep.pattern_testable;
   j["plane"] = band_json(rep.plane);
   const Band* chosen = rep.chosen();
   if (chosen) {

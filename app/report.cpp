@@ -184,6 +184,14 @@ std::string band_angle(const Json& band_json) {
   return buf;
 }
 
+// The pattern, flagged where the specimen is thinner across X2 than its band is wide
+// (analysis/band.hpp): a prism there is the specimen's shape, not a finding.
+std::string pattern_cell(const Json& band_json) {
+  if (!band_json.is_object()) return "-";
+  const std::string p = band_json.value("pattern", std::string("-"));
+  return p == "prism" && !band_json.value("pattern_testable", true) ? p + " (X2 thinner than the band)" : p;
+}
+
 Row table_row(const RunInfo& r) {
   const Json& s = r.summary;
   const Json& b = r.band;
@@ -198,7 +206,7 @@ Row table_row(const RunInfo& r) {
            rolling_friction(r.config), fmt(get(s, "e0"), "%.3f"),
            fmt(get(s, "phi_max_deg")), fmt(get(s, "psi_max_deg")),
            band_angle(b), fmt(get(shown, "thickness_d50")), fmt(get(shown, "width_fwhm_d50")), fmt(get(shown, "confidence"), "%.3f"),
-           b.is_object() ? b.value("pattern", std::string("-")) : "-", zm, fmt(get(th, "mohr_coulomb_deg")),
+           pattern_cell(b), zm, fmt(get(th, "mohr_coulomb_deg")),
            fmt(get(th, "roscoe_deg")), fmt(get(th, "arthur_deg"))}};
 }
 

@@ -17,6 +17,7 @@
 #include <functional>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 namespace granlab {
@@ -62,6 +63,10 @@ struct StudyRun {
   bool detected = false;
   double band_deg = NAN;
   std::string pattern = "none";
+  // whether the band's record says the specimen can show a pyramid (analysis/band.hpp:
+  // X2 spans at least the X1-X3 band's width); records from before it say nothing
+  std::optional<bool> pattern_testable;
+  double x2_span_d50 = NAN;
 
   double get(const char* key) const {
     return summary.contains(key) && summary[key].is_number() ? summary[key].get<double>() : NAN;
@@ -137,6 +142,9 @@ void read_band(StudyRun& r) {
   const Json& b = r.band;
   if (!b.is_object()) return;
   r.pattern = b.value("pattern", std::string("none"));
+  if (b.contains("pattern_testable") && b["pattern_testable"].is_boolean()) r.pattern_testable = b["pattern_testable"].get<bool>();
+  if (b.contains("extent_d50") && b["extent_d50"].is_array() && b["extent_d50"].size() == 3 && b["extent_d50"][1].is_number())
+    r.x2_span_d50 = b["extent_d50"][1].get<double>();
   if (b.contains("band") && b["band"].is_object() && b["band"].value("status", "") == "detected") {
     r.detected = true;
     r.band_deg = b["band"]["inclination_deg"].get<double>();
@@ -542,23 +550,40 @@ void Study::b_sweep() {
     v3.why += "; b 0.5 - b 0.25: " + num(angle[0.5].median - angle[0.25].median, "%+.1f") + " deg";
   add("band_b", "band angle (deg, detected bands) " + angles, v3);
 
-  // the 3D pattern: pyramid at b = 0, prism elsewhere
-  int pyr0 = 0, n0 = 0, prism = 0, n1 = 0;
-  for (const StudyRun& r : all) {
-    if (!r.detected) continue;
-    if (r.b_target == 0) ++n0, pyr0 += r.pattern == "pyramid";
+  // the 3D pattern: pyramid at b = 0, prism elsewhere; a band on a specimen too thin
+  // across X2 to show one in a second view is a prism by the specimen's shape, and says
+  // nothing of either (analysis/band.hpp), so it is left out and counted
+  int pyr0 = 0, n0 = 0, prism = 0, n1 = 0, thin = 0;
+  std::vector<double> thin_span;
+  auto count = [&](const StudyRun& r, bool at_b0) {
+    if (!r.detected) return;
+    if (r.pattern_testable == false) {
+      ++thin;
+      if (std::isfinite(r.x2_span_d50)) thin_span.push_back(r.x2_span_d50);
+      return;
+    }
+    if (at_b0) ++n0, pyr0 += r.pattern == "pyramid";
     else ++n1, prism += r.pattern == "prism";
-  }
-  for (const StudyRun& r : runs("plane_strain"))
-    if (r.detected) ++n1, prism += r.pattern == "prism";
-  Verdict v4{"not tested", n0 == 0 && n1 == 0 ? "no detected band at b = 0 nor at b > 0"
-                           : n0 == 0            ? "no detected band at b = 0 (" + std::to_string(n1) + " at b > 0 and in plane strain)"
-                                                : "no detected band at b > 0 nor in plane strain"};
+  };
+  for (const StudyRun& r : all) count(r, r.b_target == 0);
+  for (const StudyRun& r : runs("plane_strain")) count(r, false);
+  const std::string left_out =
+      thin == 0 ? ""
+                : "; " + std::to_string(thin) + " detected band(s) left out: their specimens span " +
+                      (thin_span.empty() ? std::string("") : "a median " + num(spread_of(thin_span).median, "%.1f") + " d50 ") +
+                      "across X2, less than their bands are wide, so a band can show in X1-X3 alone (a prism by the "
+                      "specimen's shape)";
+  Verdict v4{"not tested", (n0 == 0 && n1 == 0 ? "no detected band at b = 0 nor at b > 0 that can tell a pyramid from a prism"
+                            : n0 == 0          ? "no detected band at b = 0 that can tell a pyramid from a prism (" +
+                                                     std::to_string(n1) + " at b > 0 and in plane strain)"
+                                               : "no detected band at b > 0 nor in plane strain") +
+                               left_out};
   if (n0 > 0 && n1 > 0) {
     const bool ok = 2 * pyr0 > n0 && 2 * prism > n1;
     v4 = {ok ? "agrees" : "does not agree", "pyramid in " + std::to_string(pyr0) + " of " + std::to_string(n0) +
                                                 " detected bands at b = 0, prism in " + std::to_string(prism) + " of " +
-                                                std::to_string(n1) + " at b > 0 and in plane strain (a majority of each is the bar)"};
+                                                std::to_string(n1) + " at b > 0 and in plane strain (a majority of each is the bar)" +
+                                                left_out};
   }
   add("pattern", v4.word == "not tested" ? "-" : v4.why, v4);
 

@@ -226,6 +226,11 @@ TEST_CASE("granlab band on a CSV recovers a planted band and refuses a bad file"
   CHECK(v.contains("confidence"));
   CHECK(v["rotation_ratio"].get<double>() > 2);  // about 0.2 / 0.04 about X2
   CHECK(j["pattern"] == "prism");
+  // five grains across X2 (a grid of pitch d: the span is 5 d50), less than the band's 6 d50:
+  // the prism is the field's shape, and band.json says the pattern cannot tell
+  CHECK(j["extent_d50"][0].get<double>() == Approx(40).epsilon(1e-9));
+  CHECK(j["extent_d50"][1].get<double>() == Approx(5).epsilon(1e-9));
+  CHECK_FALSE(j["pattern_testable"].get<bool>());
   // inside |r| is about 0.2, outside about 0.08 (three components of noise 0.05)
   CHECK(j["inside_outside"]["rotation_rad"]["ratio"].get<double>() > 2);
   // seed 000's ranges beside the ratios

@@ -164,6 +164,9 @@ TEST_CASE("a prism and a pyramid are told apart, and the 3D plane is fitted", "[
   const BandReport pyramid = detect_bands(synthetic_field(24, 24, 24, {b13, b23}, 4));
   CHECK(prism.pattern == "prism");
   CHECK(pyramid.pattern == "pyramid");
+  // a cube 24 grains across holds a second view's band of 6 d50
+  CHECK(prism.pattern_testable);
+  CHECK(pyramid.pattern_testable);
   CHECK(std::abs(pyramid.views[2].best.inclination_deg - 60) < 2.0);
   // the prism's 3D plane has the planted normal
   REQUIRE(prism.plane.detected);
@@ -173,6 +176,30 @@ TEST_CASE("a prism and a pyramid are told apart, and the 3D plane is fitted", "[
   CHECK(angle < 3.0);
   CHECK(std::abs(prism.plane.thickness_d50 - 6) < 1.2);
   CHECK(std::abs(prism.plane.width_d50 - 6) < 1.2);  // the profile along the mean spin, in 3D
+}
+
+// A slab six grains thick across X2 (the seed study's is 5.8 d50) cannot hold a band of
+// 10 d50 in either view that holds X2: its X1-X3 band is a prism by the slab's shape, and
+// the report says the pattern cannot tell. The span is the centroids' extent plus one
+// d50: a grid of n grains with +-0.3 jitter spans n +- 0.6.
+TEST_CASE("a specimen thinner across X2 than its band is wide cannot tell a pyramid from a prism", "[band]") {
+  const BandReport thin = detect_bands(synthetic_field(50, 6, 50, {x13_band(60, 10)}, 5));
+  REQUIRE(thin.views[1].best.detected);
+  CHECK(thin.pattern == "prism");
+  CHECK(thin.extent_d50[0] >= 49.4);
+  CHECK(thin.extent_d50[0] <= 50.6);
+  CHECK(thin.extent_d50[1] >= 5.4);
+  CHECK(thin.extent_d50[1] <= 6.6);
+  CHECK_FALSE(thin.pattern_testable);
+  // the same band across a specimen 16 grains thick: a second view could show one
+  const BandReport thick = detect_bands(synthetic_field(50, 16, 50, {x13_band(60, 10)}, 5));
+  REQUIRE(thick.views[1].best.detected);
+  CHECK(thick.pattern == "prism");
+  CHECK(thick.pattern_testable);
+  // no band in X1-X3: nothing to test
+  const BandReport none = detect_bands(synthetic_field(24, 24, 24, {}, 6));
+  CHECK(none.pattern == "none");
+  CHECK_FALSE(none.pattern_testable);
 }
 
 TEST_CASE("theory angles and the volume median diameter", "[band]") {

@@ -262,3 +262,38 @@ TEST_CASE("the shape rows give each shape's e0 as sheared, and say when the shap
   CHECK(close.find("e0 as sheared 0.775 (1) at P2") != std::string::npos);
   CHECK(close.find("differ by") == std::string::npos);
 }
+
+// The pattern row counts only bands whose specimen could show one in a second view
+// (analysis/band.hpp: X2 spans at least the X1-X3 band's width). The sigma2-membrane
+// candidate's records (session 36, their bands read again in session 37) hold one band at
+// b = 0, 7.0 d50 wide on a slab whose grains span 6.7 d50 across X2, and 24 at b > 0, of
+// which 2 are wider than that too. Without the span (records from before it), the b = 0
+// prism was judged against the pyramid; with it, the row is not tested and says why.
+TEST_CASE("the pattern row leaves out bands on a specimen too thin across X2 to show a pyramid", "[study]") {
+  const fs::path root = test::scratch("study", "pattern_thin");
+  auto pattern_row = [&](bool strip) {
+    fs::remove_all(root);
+    fs::create_directories(root / "records" / "b_sweep");
+    for (const auto& e : fs::directory_iterator(kSource / "examples" / "seed_study" / "candidates" / "sigma2_membrane" / "b_sweep")) {
+      Json rec = read_json_file(e.path().string());
+      if (strip && rec["band"].is_object()) rec["band"].erase("extent_d50"), rec["band"].erase("pattern_testable");
+      std::ofstream(root / "records" / "b_sweep" / e.path().filename()) << rec.dump();
+    }
+    const auto r = granlab_cli({"study", (root / "records").string(), "-o", (root / "out").string(), "--no-plots"}, root);
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const Json claim = read_json_file((root / "out" / "study.json").string())["claims"][3];
+    REQUIRE(claim["claim"].get<std::string>().find("pyramid at b = 0") != std::string::npos);
+    return claim;
+  };
+  const Json before = pattern_row(true);
+  CHECK(before["verdict"] == "does not agree");
+  CHECK(before["why"].get<std::string>().find("pyramid in 0 of 1 detected bands at b = 0") != std::string::npos);
+  const Json now = pattern_row(false);
+  CHECK(now["verdict"] == "not tested");
+  const std::string why = now["why"].get<std::string>();
+  INFO(why);
+  CHECK(why.find("no detected band at b = 0 that can tell a pyramid from a prism (22 at b > 0 and in plane strain); "
+                 "3 detected band(s) left out: their specimens span a median 6.7 d50 across X2, less than their bands "
+                 "are wide") != std::string::npos);
+}
