@@ -732,8 +732,10 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
                               : Json{{"chi2_mean", last["chi2_mean"]}, {"max_abs", last["max_abs"]},
                                      {"beyond_noise", last["beyond_noise"]}, {"remaining", last["remaining"]}};
 
-  // the mapping of every test onto the model, from the runs themselves
+  // the mapping of every test onto the model, from the runs themselves, and where the
+  // measured readings lie within the model's start transient
   Json mapping = Json::object();
+  std::vector<std::string> transient_notes;
   auto map_runs = [&](const Evaluation& e, const char* role) {
     for (const auto& [t, runs] : e.runs) {
       const auto& r0 = runs.front();
@@ -747,7 +749,13 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
                     {"e_range_model", r0 ? r0->summary.value("prepared_e_range", Json(nullptr)) : Json(nullptr)},
                     {"kappa", r0 ? r0->summary.value("kappa", NAN) : NAN},
                     {"inertial_number", r0 ? r0->summary.value("inertial_number", NAN) : NAN},
+                    {"wave_transit_strain", r0 ? r0->summary.value("wave_transit_strain", NAN) : NAN},
                     {"run_before", r0 ? Json(r0->name) : Json(nullptr)}};
+      if (r0) {
+        const std::string n = start_transient_note(t, data.at(t).curve, r0->summary.value("wave_transit_strain", 0.0),
+                                                   r0->summary.value("shear_ramp_strain", 0.0), def.max_axial_strain);
+        if (!n.empty()) transient_notes.push_back(n);
+      }
     }
   };
   map_runs(before, "train");
@@ -755,7 +763,12 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
   out["mapping"] = mapping;
   out["mapping_note"] = "the laboratory's grains are far smaller than the model's: the model keeps the dimensionless "
                         "groups (kappa = Kn / (p d50), the inertial number I, and e0 or Dr), not the sizes";
-  out["data_notes"] = def.data_notes;
+  std::vector<std::string> notes = def.data_notes;
+  for (const std::string& n : transient_notes) {
+    std::fprintf(stderr, "granlab calibrate: %s\n", n.c_str());
+    notes.push_back(n);
+  }
+  out["data_notes"] = notes;
   out["runs"] = lab.used();
 
   // the report draws what the error compares: the mean curve over the fit seeds

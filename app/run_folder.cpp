@@ -313,6 +313,8 @@ RunSummary run_to_folder(const RunDef& def, const Json& config, const std::strin
             {"wall_seconds", sum.wall_seconds},
             {"inertial_number", sum.inertial_number},
             {"kappa", sum.kappa},
+            {"wave_transit_strain", sum.wave_transit_strain},
+            {"shear_ramp_strain", sum.shear_ramp_strain},
             {"mean_b", sum.mean_b},
             {"max_sigma3_error", sum.servo_sigma3 ? Json(sum.max_sigma3_error) : Json(nullptr)},
             {"max_b_error", sum.servo_b ? Json(sum.max_b_error) : Json(nullptr)},

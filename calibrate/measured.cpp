@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cstdio>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -212,6 +213,21 @@ std::vector<std::string> measured_notes(const std::map<std::string, MeasuredTest
                       t.left_out_file + ":" + std::to_string(t.left_out_line) + "); the loading envelope of its " + std::to_string(t.curve.eps_a.size()) +
                       " other rows is compared");
   return notes;
+}
+
+std::string start_transient_note(const std::string& id, const TriaxialCurve& measured, double transit, double ramp,
+                                 double max_strain) {
+  const double within = 2 * transit;
+  if (!(transit > 0) || ramp >= within) return {};
+  int n = 0;
+  for (double e : measured.eps_a) n += e > 0 && e <= std::min(within, max_strain);
+  if (n == 0) return {};
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "eps_a <= %.3g %%, a stress wave crossing the specimen once per %.2g %%", 100 * within,
+                100 * transit);
+  return "test " + id + ": " + std::to_string(n) + " of its readings lie within two wave transits of the model's shear start (" +
+         buf + "): there the model's curve is the platens' start, not the material's response; a slower shear or a start "
+         "ramped over them (the shear's ramp_strain) moves it below those readings";
 }
 
 }  // namespace granlab

@@ -56,6 +56,15 @@ struct MeasuredTest {
 // One line per test with rows left out, for the user to read.
 std::vector<std::string> measured_notes(const std::map<std::string, MeasuredTest>& tests);
 
+// A line for the user when some of test `id`'s readings past zero and up to `max_strain`
+// lie within two wave transits of the model's shear start (`transit`, lab/run.hpp's
+// wave_transit_strain): there the model's curve is the platens' start, a stress wave
+// crossing the specimen, and not the material that a laboratory's slow test reads. A
+// start ramped over at least those two transits (`ramp`) smooths it: no line then, nor
+// without a transit (0). Empty when none.
+std::string start_transient_note(const std::string& id, const TriaxialCurve& measured, double transit, double ramp,
+                                 double max_strain);
+
 // Reads every test of the curve files, joined with its programme row. A test without a
 // programme row, a missing column, an unknown unit, a non-number, a test whose eps_a runs
 // backwards over half its rows or more (reversed, or not a loading curve) or a test id

@@ -10,7 +10,7 @@
 namespace granlab {
 
 // Format of the bytes; raise it with any change of what is written.
-inline constexpr uint32_t kCheckpointFormat = 8;  // 8: a membrane on the sigma2 faces; 7: the summary keeps a preparation's e range; 6: a contact load takes 64 bytes
+inline constexpr uint32_t kCheckpointFormat = 9;  // 9: the summary keeps the start's wave transit strain; 8: a membrane on the sigma2 faces; 7: the summary keeps a preparation's e range; 6: a contact load takes 64 bytes
 
 // The state at a pause point: `next_step` is the stage's next step.
 void save_run_state(StateWriter& out, const Bench& b, long next_step);

@@ -34,6 +34,15 @@ struct RunSummary {
   double wall_seconds = 0;
   double inertial_number = 0;  // mean over shearing
   double kappa = 0;            // Kn / (p d50) at the shearing confinement, Kn the contacts' mean (mean_normal_stiffness)
+  // The axial strain the platens impose while a compression wave crosses the specimen
+  // once from the shear's start: rate L1 sqrt(rho / (kappa p)), with L1 the specimen's
+  // length along X1 and the packing's wave speed taken as sqrt(kappa p / rho) (a chain of
+  // grains of stiffness kappa p d50 and mass rho d50^3: an order of magnitude). At a rate
+  // set by I it is (L1 / d50) I / sqrt(kappa). Over the first few of it the curve is the
+  // start's stress wave, not the material's response; a start ramp (the shear's
+  // ramp_strain, kept beside it) smooths it.
+  double wave_transit_strain = 0;
+  double shear_ramp_strain = 0;
   double mean_b = 0;           // measured, eps_a > 0.5 %
   // servo errors once eps_a > 0.5 %: of the records (each the mean wall stress over the
   // steps since the record before it), and the worst single step

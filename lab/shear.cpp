@@ -109,6 +109,8 @@ void run_stage(Bench& bench, const ShearDef& s) {
   const double sigma3 = st.sigma3;
   const double full_rate = bench.rate_now;
   const ReferenceBox& ref = bench.ref;
+  if (sum.kappa > 0) sum.wave_transit_strain = full_rate * ref.lengths[0] * std::sqrt(rho / (sum.kappa * sigma3));
+  sum.shear_ramp_strain = s.ramp_strain;
   // the servos' speed cap is the full speed's from the start: they answer the ramp, not
   // follow it
   const double v_cap = servo.speed_factor * 0.5 * full_rate * ref.lengths[0];

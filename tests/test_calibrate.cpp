@@ -227,6 +227,21 @@ TEST_CASE("bad measured files name the file and line", "[calibrate]") {
   CHECK(ok.at("A").curve.sigma2.front() == 1e5);
 }
 
+// The readings within two wave transits of the model's shear start are counted and told;
+// a start ramped over them, or no transit known, tells nothing.
+TEST_CASE("readings within the model's start transient are told, with their strain", "[calibrate]") {
+  TriaxialCurve m;
+  m.eps_a = {0, 1e-4, 3e-4, 5e-4, 1e-3, 2e-3};
+  const std::string note = start_transient_note("T1", m, 2e-4, 0, 0.1);
+  INFO(note);
+  CHECK(note.find("test T1: 2 of its readings lie within two wave transits of the model's shear start (eps_a <= 0.04 %, "
+                  "a stress wave crossing the specimen once per 0.02 %)") != std::string::npos);
+  CHECK(start_transient_note("T1", m, 2e-4, 0, 2e-4).find("1 of its readings") != std::string::npos);  // only those compared
+  CHECK(start_transient_note("T1", m, 2e-4, 4e-4, 0.1).empty());  // ramped over both transits
+  CHECK(start_transient_note("T1", m, 0, 0, 0.1).empty());        // no transit known (a run from before it)
+  CHECK(start_transient_note("T1", m, 4e-5, 0, 0.1).empty());     // every reading beyond two transits
+}
+
 TEST_CASE("measured rows below an earlier strain (unloading, a test's end, digitising jitter) are left out and told", "[calibrate]") {
   const fs::path d = scratch("calibrate", "envelope_files");
   const std::string prog = write(d, "p.csv", "test_id,sigma_r0_kPa,e0\nA,100,0.7\nB,100,0.7\n").string();
@@ -493,6 +508,18 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   CHECK(e["after"]["validate"]["overall"].get<double>() < e["before"]["validate"]["overall"].get<double>() / 2);
   CHECK(c["stress_ratio_rms"]["train"]["after"].get<double>() < c["stress_ratio_rms"]["train"]["before"].get<double>() / 2);
   CHECK(c["residual_final"]["beyond_noise"] == false);  // rolling resistance leaves the residual within the noise
+  // the model's start transient: a stress wave crosses the cube of 216 grains, cbrt(216
+  // (pi / 6) (1 + e0)) d50 long, while the platens strain it by that length times
+  // I / sqrt(kappa) (lab/run.hpp); within 15 % (the grading's d^3 about d50^3). The data's
+  // first reading past zero, at 0.1 %, lies beyond two of them: no note.
+  for (const auto& [t, m] : c["mapping"].items()) {
+    const double n = std::cbrt(216 * std::numbers::pi / 6 * (1 + m["e0_model"].get<double>()));
+    const double expected = n * 5e-3 / std::sqrt(m["kappa"].get<double>());
+    CAPTURE(t, m.dump());
+    CHECK(std::abs(m["wave_transit_strain"].get<double>() / expected - 1) < 0.15);
+    CHECK(2 * m["wave_transit_strain"].get<double>() < 1e-3);
+  }
+  for (const auto& n : c["data_notes"]) CHECK(n.get<std::string>().find("wave transits") == std::string::npos);
   CHECK(fs::exists(d / "cal" / "report.html"));
   CHECK(fs::exists(d / "cal" / "plots" / "test_rolling_200kPa.png"));
   const std::string result = read_text(d / "cal" / "calibration.json");
