@@ -196,15 +196,25 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   // each test on the model: the dimensionless groups the mapping keeps, the state reached
   h << "<h2>The tests on the model</h2>\n<p>" << html_escaped(r.value("mapping_note", "")) << " (the declared model's runs"
     << ", the first fit seed).</p>\n<table><tr><th>test</th><th>role</th><th>sigma3 (kPa)</th><th>e0 measured</th>"
-       "<th>e0 model</th><th>Dr measured</th><th>Dr model</th><th>kappa</th><th>I</th></tr>\n";
+       "<th>e0 model</th><th>Dr measured</th><th>Dr model</th><th>kappa</th><th>I</th><th>wave transit (%)</th></tr>\n";
   const Json mapping = r.value("mapping", Json::object());
   for (const auto& [test, m] : mapping.items())
     h << "<tr><td>" << html_escaped(test) << "</td><td>" << html_escaped(m.value("role", "")) << "</td><td>"
       << num(m["sigma3_Pa"].is_number() ? Json(m["sigma3_Pa"].get<double>() / 1e3) : Json(nullptr)) << "</td><td>"
       << num(m["e0_measured"]) << "</td><td>" << num(m["e0_model"]) << "</td><td>" << num(m["relative_density_measured"])
       << "</td><td>" << num(m["relative_density_model"]) << "</td><td>" << num(m["kappa"], "%.3g") << "</td><td>"
-      << num(m["inertial_number"], "%.2g") << "</td></tr>\n";
+      << num(m["inertial_number"], "%.2g") << "</td><td>"
+      << num(m.contains("wave_transit_strain") && m["wave_transit_strain"].is_number() ? Json(100 * m["wave_transit_strain"].get<double>()) : Json(nullptr), "%.2g")
+      << "</td></tr>\n";
   h << "</table>\n";
+  // what the data and the mapping leave the user to know (rows left out, readings within
+  // the model's start transient)
+  const Json notes = r.value("data_notes", Json::array());
+  if (!notes.empty()) {
+    h << "<ul>\n";
+    for (const Json& n : notes) h << "<li>" << html_escaped(n.get<std::string>()) << "</li>\n";
+    h << "</ul>\n";
+  }
   h << "<h2>Feature residuals (measured - model; train tests)</h2>\n<table><tr><th>test</th>";
   const Json& first_test = r["features"].empty() ? Json::object() : r["features"].begin().value();
   for (const std::string& f : feature_names()) {

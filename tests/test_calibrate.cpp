@@ -9,6 +9,7 @@
 #include "cli.hpp"
 #include "lab_fixtures.hpp"
 #include "app/calibrate_lab.hpp"
+#include "app/calibrate_report.hpp"
 #include "app/calibrate_tool.hpp"
 #include "app/config/calibrate_config.hpp"
 #include "app/output_folder.hpp"
@@ -521,6 +522,16 @@ TEST_CASE("hidden rolling resistance is traced by name, mu_r recovered, the erro
   }
   for (const auto& n : c["data_notes"]) CHECK(n.get<std::string>().find("wave transits") == std::string::npos);
   CHECK(fs::exists(d / "cal" / "report.html"));
+  // the page lists the data's notes, escaped: this result with one added, drawn again
+  {
+    Json noted = c;
+    noted["data_notes"].push_back("test rolling_100kPa: 3 of its readings lie within two wave transits <of the start>");
+    write_calibration_report(d / "noted", noted, {}, StressRatio::sigma1_over_sigma3, 0.05, false);
+    const std::string page = read_text(d / "noted" / "report.html");
+    CHECK(page.find("<li>test rolling_100kPa: 3 of its readings lie within two wave transits &lt;of the start&gt;</li>") !=
+          std::string::npos);
+    CHECK(page.find("<th>wave transit (%)</th>") != std::string::npos);
+  }
   CHECK(fs::exists(d / "cal" / "plots" / "test_rolling_200kPa.png"));
   const std::string result = read_text(d / "cal" / "calibration.json");
 
