@@ -6,8 +6,9 @@
 # spheres; 250 clumps with rolling resistance and a sigma3 membrane: each compacted,
 # consolidated at 100 kPa and sheared to 2 %) with binary A on 2 threads and binary B on 1
 # and on 2, and compares each run's macro.csv byte for byte and its summary.json less the
-# timings (wall_seconds, phase_seconds) and the version. Exit 0 when all agree, 1 when any
-# differs (the first differing line is printed).
+# timings (wall_seconds, phase_seconds) and the version (a field only B writes is listed,
+# not a difference). Exit 0 when all agree, 1 when any differs (the first differing line
+# or fields are printed).
 # Cost: about a minute on 2 cores.
 #
 # How: bash benchmarks/bit_check.sh OLD_GRANLAB NEW_GRANLAB [SCRATCH_DIR]
@@ -29,13 +30,21 @@ if [ -e "$scratch" ] && [ -n "$(ls -A "$scratch")" ]; then
 fi
 mkdir -p "$scratch"
 
-# summary.json without the fields that are not results
-strip_summary() {
+# summary.json B against A: every field A writes must be equal, less those that are not
+# results; a field only B writes (a new measure) is listed, not a difference
+compare_summaries() {
   python3 -c 'import json, sys
-d = json.load(open(sys.argv[1]))
-for k in ("wall_seconds", "phase_seconds", "version"):
-    d.pop(k, None)
-print(json.dumps(d, sort_keys=True, indent=0))' "$1"
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+for d in (a, b):
+    for k in ("wall_seconds", "phase_seconds", "version"):
+        d.pop(k, None)
+differ = [k for k in a if a[k] != b.get(k, "(absent)")]
+for k in differ[:4]:
+    print("  %s: %s against %s" % (k, a[k], b.get(k, "(absent)")))
+added = sorted(set(b) - set(a))
+if added and not differ:
+    print("  fields only the new one writes: " + ", ".join(added))
+sys.exit(1 if differ else 0)' "$1" "$2"
 }
 
 status=0
@@ -50,12 +59,13 @@ for cfg in "$here"/bit_check/*.json; do
       echo "$name: macro.csv differs (old on 2 threads, new on $t):"
       diff "$a/macro.csv" "$b/macro.csv" | sed -n 2p | cut -c1-200
       status=1
-    elif ! diff -q <(strip_summary "$a/summary.json") <(strip_summary "$b/summary.json") > /dev/null; then
+    elif ! notes=$(compare_summaries "$a/summary.json" "$b/summary.json"); then
       echo "$name: summary.json differs (old on 2 threads, new on $t):"
-      diff <(strip_summary "$a/summary.json") <(strip_summary "$b/summary.json") | head -n 4
+      echo "$notes"
       status=1
     else
       echo "$name: the same bits (old on 2 threads, new on $t; $(wc -l < "$b/macro.csv") records)"
+      if [ -n "$notes" ]; then echo "$notes"; fi
     fi
   done
 done
