@@ -64,6 +64,28 @@ inline void small_sincos(double x, double& s, double& c) {
 // are a coin toss, and a mispredicted branch per component cost more than the damping.
 inline double sign_of(double x) { return static_cast<double>(static_cast<int>(x > 0) - static_cast<int>(x < 0)); }
 
+// A body's sub-spheres placed at p + R(q) o: R formed as Eigen's toRotationMatrix forms
+// it and each product summed as Eigen's 3x3 product sums it, (r0 o0 + r1 o1) + r2 o2 in
+// rows 0 and 1 and r0 o0 + (r1 o1 + r2 o2) in row 2 (the same bits), written out in
+// scalars: the compiler had spilled two entries of Eigen's matrix as halves and reloaded
+// them as one 16-byte column pair, a load that cannot be forwarded from two stores and
+// stalled each clump's placement (perf annotate, bench_cases a).
+inline void place_subs(const Quat& q, const Vec3& p, const Vec3* offset, Vec3* out, uint32_t count) {
+  const double tx = 2 * q.x(), ty = 2 * q.y(), tz = 2 * q.z();
+  const double twx = tx * q.w(), twy = ty * q.w(), twz = tz * q.w();
+  const double txx = tx * q.x(), txy = ty * q.x(), txz = tz * q.x();
+  const double tyy = ty * q.y(), tyz = tz * q.y(), tzz = tz * q.z();
+  const double r00 = 1 - (tyy + tzz), r01 = txy - twz, r02 = txz + twy;
+  const double r10 = txy + twz, r11 = 1 - (txx + tzz), r12 = tyz - twx;
+  const double r20 = txz - twy, r21 = tyz + twx, r22 = 1 - (txx + tyy);
+  const double px = p.x(), py = p.y(), pz = p.z();
+  for (uint32_t s = 0; s < count; ++s) {
+    const double o0 = offset[s].x(), o1 = offset[s].y(), o2 = offset[s].z();
+    out[s] = Vec3(px + ((r00 * o0 + r01 * o1) + r02 * o2), py + ((r10 * o0 + r11 * o1) + r12 * o2),
+                  pz + (r20 * o0 + (r21 * o1 + r22 * o2)));
+  }
+}
+
 // The free rotation of L clumps side by side, lane by lane, with the same operations in
 // each lane, so that the chains of the bodies' sub-rotations (each waiting on the one
 // before) overlap instead of running one after the other.
@@ -348,8 +370,7 @@ void World::move_bodies() {
         if (s1 == s0 + 1 && body_reach_[b] == 0) {
           sub_position[s0] = position[b];  // a sphere: its one sub-sphere sits at the centroid
         } else {
-          const Eigen::Matrix3d r = q[l].toRotationMatrix();
-          for (uint32_t s = s0; s < s1; ++s) sub_position[s] = position[b] + r * sub_offset[s];
+          place_subs(q[l], position[b], &sub_offset[s0], &sub_position[s0], s1 - s0);
         }
       }
     };
