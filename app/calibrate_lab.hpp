@@ -271,8 +271,10 @@ class Loop {
   }
 
   // Fits `params` (applied after `fixed`) to the train tests; prints a line per evaluation.
+  // `visited`, when given, receives every evaluation the fit made (its runs are cached: the
+  // features' range within the noise is read from them, Tracer::range_within_noise).
   Evaluation fit(const std::string& label, const Settings& fixed, const std::vector<FitParameter>& params,
-                 FitOptions opt, FitResult* result) {
+                 FitOptions opt, FitResult* result, std::vector<Evaluation>* visited = nullptr) {
     int n = 0;
     auto settings_of = [&](const std::vector<double>& x) {
       Settings s = fixed;
@@ -280,12 +282,14 @@ class Loop {
       return s;
     };
     auto error = [&](const std::vector<double>& x) {
-      const Evaluation e = evaluate(settings_of(x), def_.train, def_.fit_seeds);
+      Evaluation e = evaluate(settings_of(x), def_.train, def_.fit_seeds);
+      const double overall = e.overall;
+      if (visited) visited->push_back(std::move(e));
       std::string xs;
       for (size_t k = 0; k < x.size(); ++k) xs += (k ? ", " : "") + params[k].name + " " + fmt(x[k]);
       std::fprintf(stderr, "granlab calibrate: %s %d/%d: %s -> train error %.4f\n", label.c_str(), ++n,
-                   opt.max_evaluations, xs.c_str(), e.overall);
-      return e.overall;
+                   opt.max_evaluations, xs.c_str(), overall);
+      return overall;
     };
     *result = fit_parameters(params, error, opt);
     return evaluate(settings_of(result->x), def_.train, def_.fit_seeds);

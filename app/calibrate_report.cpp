@@ -29,6 +29,17 @@ std::string num(const Json& v, const char* f = "%.4g") {
   return b;
 }
 
+// A fitted parameter's range within the noise (calibration.json's "within_noise"), with
+// an open side marked; - where none was read.
+std::string noise_range(const Json& g) {
+  if (!g.is_object() || !g.contains("low")) return "-";
+  std::string apart;
+  for (const char* k : {"told_apart_below", "told_apart_above"})
+    if (g.contains(k) && g[k].is_number()) apart += (apart.empty() ? "" : ", ") + num(g[k]);
+  return std::string(g.value("low_bounded", true) ? "" : "&le; ") + num(g["low"]) + " to " +
+         (g.value("high_bounded", true) ? "" : "&ge; ") + num(g["high"]) + (apart.empty() ? "" : " (told apart: " + apart + ")");
+}
+
 // A test's curves as columns: eps_a (%), ratio, eps_v (%), one file per curve.
 void write_curve(const fs::path& file, const TriaxialCurve& c, StressRatio ratio, double max_strain) {
   std::ofstream out(file);
@@ -178,19 +189,24 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
   for (const char* set : {"train", "validate"})
     h << "<tr><td>" << set << "</td><td>" << num(r["stress_ratio_rms"][set]["before"]) << "</td><td>"
       << num(r["stress_ratio_rms"][set]["after"]) << "</td></tr>\n";
-  h << "</table>\n<h2>Fitted parameters</h2>\n<table><tr><th>declared</th><th>value</th><th>uncertainty</th></tr>\n";
+  h << "</table>\n<h2>Fitted parameters</h2>\n<p>The uncertainty is one standard deviation from the features' "
+       "slopes at the fitted point; the range is that of the fit's evaluations whose features are within two noise "
+       "units (chi2 + 4) of the fitted point's, open (&le;, &ge;) where no evaluation beyond it was told apart; the nearest evaluations told apart in brackets (the range's true ends lie between).</p>\n"
+       "<table><tr><th>declared</th><th>value</th><th>uncertainty</th><th>range within the noise</th></tr>\n";
   for (const auto& [k, v] : r["declared"]["parameters"].items())
-    h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td></tr>\n";
+    h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td><td>"
+      << noise_range(v.value("within_noise", Json())) << "</td></tr>\n";
   h << "</table>\n";
   if (r["after"].is_object()) {
     std::string with;
     for (const Json& e : r.value("verdicts", Json::array({r["after"].value("effect", "")})))
       with += (with.empty() ? "" : " and ") + html_escaped(e.get<std::string>());
-    h << "<table><tr><th>with " << with << "</th><th>value</th><th>uncertainty</th></tr>\n";
+    h << "<table><tr><th>with " << with << "</th><th>value</th><th>uncertainty</th><th>range within the noise</th></tr>\n";
     const Json& u = r["after"].value("uncertainty", Json::object());
+    const Json& g = r["after"].value("within_noise", Json::object());
     for (const auto& [k, v] : r["after"]["parameters"].items())
       h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v) << "</td><td>" << (u.contains(k) ? num(u[k]) : "-")
-        << "</td></tr>\n";
+        << "</td><td>" << noise_range(g.value(k, Json())) << "</td></tr>\n";
     h << "</table>\n";
   }
   // each test on the model: the dimensionless groups the mapping keeps, the state reached

@@ -74,7 +74,14 @@ struct FittedModel {
   std::vector<double> x;             // their fitted values
   Evaluation train;                  // on the train tests and fit seeds: fixed, then params at x
   std::vector<const EffectDef*> named;
+  std::vector<Evaluation> visited;   // every evaluation of the fit that gave x
 };
+
+// The rise of chi2 over the fitted point's, among a fit's evaluations, within which a
+// point's features are not told from it: two noise units on one parameter (the profile's
+// 95 % bound for one parameter; for several, a cut through their region), or more where
+// the evaluations' own scatter is larger (Tracer::range_within_noise).
+constexpr double kRangeDeltaChi2 = 4;
 
 // One round: a fitted model's residual, traced, and the traced effect added and refitted.
 struct Round {
@@ -88,6 +95,25 @@ std::string joined(const std::vector<const EffectDef*>& effects, const char* sep
   std::string s;
   for (const EffectDef* e : effects) s += (s.empty() ? "" : sep) + e->name;
   return s;
+}
+
+// A line per fitted parameter: its value and the range of its evaluations within the noise
+// (Tracer::range_within_noise).
+void log_ranges(const Json& ranges, const std::vector<double>& x, const std::vector<FitParameter>& params) {
+  for (size_t k = 0; k < params.size(); ++k) {
+    if (!ranges.contains(params[k].name)) continue;
+    const Json& g = ranges[params[k].name];
+    auto side = [&](const char* key) {
+      char b[48];
+      if (g[key].is_number()) std::snprintf(b, sizeof b, "%.4g", g[key].get<double>());
+      return g[key].is_number() ? std::string(b) : std::string("none");
+    };
+    std::fprintf(stderr,
+                 "granlab calibrate: %s %.4g; the features within the noise from %.4g to %.4g (%d of %d evaluations; "
+                 "told apart below: %s, above: %s)\n",
+                 params[k].name.c_str(), x[k], g["low"].get<double>(), g["high"].get<double>(), g["evaluations"].get<int>(),
+                 g["of"].get<int>(), side("told_apart_below").c_str(), side("told_apart_above").c_str());
+  }
 }
 
 // Traces a fitted model's residual to the candidates (steps 2-4 of calibrate_tool.hpp).
@@ -214,6 +240,87 @@ class Tracer {
       dcols.col(static_cast<Eigen::Index>(k)) = column(loop_.evaluate(s, def_.train, def_.fit_seeds), base, sigma);
     }
     return dcols;
+  }
+  // chi2 of an evaluation's traced features: the fit seeds' mean against the measured, in
+  // units of `sigma` times the spread of a mean over the fit seeds; inf where a run failed
+  // or a feature is missing.
+  double feature_chi2(const Evaluation& v, const std::vector<double>& sigma) const {
+    if (!std::isfinite(v.overall)) return INFINITY;
+    const double spread_fit = std::sqrt(1 + 1.0 / static_cast<double>(def_.fit_seeds.size()));
+    const std::vector<std::vector<double>> model = features_at(v);
+    double c = 0;
+    for (size_t i = 0; i < def_.train.size(); ++i) {
+      const std::string& t = def_.train[i];
+      const std::vector<double> meas = feature_vector(curve_features(data_.at(t).curve, compared_strain(t)));
+      for (int f : def_.features) {
+        const double d = (meas[f] - model[i][f]) / (sigma[f] * spread_fit);
+        if (!std::isfinite(d)) return INFINITY;
+        c += d * d;
+      }
+    }
+    return c;
+  }
+  // The values of each fitted parameter (from index `first` of the settings) among the
+  // fit's evaluations whose features are no further from the measured ones than the
+  // fitted point's (`fitted`, on the fit seeds) plus two noise units: chi2
+  // (feature_chi2) within kRangeDeltaChi2 of the fitted point's. The uncertainty is the
+  // slope at the fitted point; where the features flatten away from it (a friction past
+  // which the peak no longer rises) the data allow far more, and this range says how far,
+  // from the runs already made. A side is "bounded" when an evaluation beyond it was told
+  // apart; else the range may reach further than the fit looked.
+  //
+  // An evaluation's chi2 scatters by itself: a small specimen's curve moves with any change
+  // of a parameter as it does from one packing to the next. That scatter is read at the
+  // fitted point from `over_seeds` (its runs on the fit and noise seeds): the chi2 of the
+  // mean over each run of as many consecutive seeds as the fit has, cyclically; the bar is
+  // raised to twice its standard deviation where that exceeds kRangeDeltaChi2.
+  Json range_within_noise(const Evaluation& fitted, const Evaluation& over_seeds, const std::vector<Evaluation>& visited,
+                          size_t first, const std::vector<FitParameter>& params, const std::vector<double>& sigma) const {
+    Json out = Json::object();
+    const size_t nfit = def_.fit_seeds.size(), nall = seeds_.size();
+    double s = 0, s2 = 0;
+    int n = 0;
+    for (size_t start = 0; nall > nfit && start < nall; ++start) {
+      Evaluation sub;
+      sub.overall = over_seeds.overall;
+      for (const auto& [t, runs] : over_seeds.runs)
+        for (size_t j = 0; j < nfit && runs.size() == nall; ++j) sub.runs[t].push_back(runs[(start + j) % nall]);
+      if (sub.runs.size() != def_.train.size()) break;
+      const double c = feature_chi2(sub, sigma);
+      if (std::isfinite(c)) s += c, s2 += c * c, ++n;
+    }
+    const double scatter = n >= 2 ? std::sqrt(std::max(0.0, (s2 - s * s / n) / (n - 1))) : NAN;
+    const double delta = std::isfinite(scatter) ? std::max(kRangeDeltaChi2, 2 * scatter) : kRangeDeltaChi2;
+    const double bar = feature_chi2(fitted, sigma) + delta;
+    if (!std::isfinite(bar)) return out;
+    std::vector<double> chi2;
+    for (const Evaluation& v : visited) chi2.push_back(feature_chi2(v, sigma));
+    for (size_t k = 0; k < params.size(); ++k) {
+      const double x0 = fitted.settings[first + k].second.get<double>();
+      double lo = x0, hi = x0;
+      int within = 0, finite = 0;
+      for (size_t j = 0; j < visited.size(); ++j) {
+        if (!std::isfinite(chi2[j])) continue;
+        const double x = visited[j].settings[first + k].second.get<double>();
+        ++finite;
+        if (chi2[j] <= bar) lo = std::min(lo, x), hi = std::max(hi, x), ++within;
+      }
+      // the nearest evaluations beyond the range, told apart: the range's true ends lie
+      // between them and it
+      double below = -INFINITY, above = INFINITY;
+      for (size_t j = 0; j < visited.size(); ++j) {
+        if (!std::isfinite(chi2[j])) continue;
+        const double x = visited[j].settings[first + k].second.get<double>();
+        if (x < lo) below = std::max(below, x);
+        if (x > hi) above = std::min(above, x);
+      }
+      out[params[k].name] = {{"low", lo}, {"high", hi}, {"low_bounded", std::isfinite(below)}, {"high_bounded", std::isfinite(above)},
+                             {"told_apart_below", std::isfinite(below) ? Json(below) : Json(nullptr)},
+                             {"told_apart_above", std::isfinite(above) ? Json(above) : Json(nullptr)},
+                             {"evaluations", within}, {"of", finite}, {"delta_chi2", delta},
+                             {"chi2_scatter", std::isfinite(scatter) ? Json(scatter) : Json(nullptr)}};
+    }
+    return out;
   }
   // The uncertainty of fitted parameters at `x`: (J^T J)^-1 in noise units, per unit step
   // (column_sigma).
@@ -360,7 +467,10 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
   }
   const Json remaining = beyond_three(r);
 
-  const Json params_json = parameter_uncertainty(dcols, params, m.x, dsteps);
+  Json params_json = parameter_uncertainty(dcols, params, m.x, dsteps);
+  const Json ranges = range_within_noise(m.train, noisy, m.visited, first, params, sigma);
+  for (auto it = ranges.begin(); it != ranges.end(); ++it) params_json[it.key()]["within_noise"] = it.value();
+  log_ranges(ranges, m.x, params);
 
   // 4. the traced effect added and the model refitted. The projection is linear, from
   // one probe per parameter: candidates it does not tell from the top one (alike: the
@@ -406,7 +516,7 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
     FitOptions o = def_.fit;
     o.max_evaluations = def_.effect_max_evaluations;
     FitResult fa;
-    x.model.train = loop_.fit("fit with " + joined(x.model.named, " + "), x.model.fixed, ps, o, &fa);
+    x.model.train = loop_.fit("fit with " + joined(x.model.named, " + "), x.model.fixed, ps, o, &fa, &x.model.visited);
     x.model.x = fa.x;
     Json values = Json::object();
     for (size_t k = 0; k < ps.size(); ++k) values[ps[k].name] = fa.x[k];
@@ -559,6 +669,9 @@ Round Tracer::trace(const FittedModel& m, const std::vector<const EffectDef*>& e
       Json u = Json::object();
       for (auto it = with_values.begin(); it != with_values.end(); ++it) u[it.key()] = it.value()["uncertainty"];
       refits[best].json["uncertainty"] = u;
+      const Json ranges = range_within_noise(a.train, refit_eval, a.visited, a.fixed.size(), a.params, sigma_after);
+      refits[best].json["within_noise"] = ranges;
+      log_ranges(ranges, a.x, a.params);
       // what the named effect leaves: the refitted model's residual on the same seeds, in
       // its own noise (a next round starts from this residual, read from the same runs)
       const Eigen::VectorXd ra = residual(refit_eval, sigma_after, nullptr);
@@ -634,13 +747,14 @@ static int calibrate_into(const std::string& file, const std::string& dir_name, 
   std::vector<FitParameter> declared;
   for (const PointerParameter& p : def.declared) declared.push_back({p.pointer, p.lo, p.hi, p.start, p.log});
   FitResult fr;
-  const Evaluation before = loop.fit("declared fit", {}, declared, def.fit, &fr);
+  std::vector<Evaluation> visited;
+  const Evaluation before = loop.fit("declared fit", {}, declared, def.fit, &fr, &visited);
 
   // 2-4, round after round: the residual traced, the effect named added and everything
   // refitted, then the refitted model's residual traced among the candidates left, while
   // a round names an effect (its refit's gain beyond the seeds' scatter) and `rounds` allows
   Tracer tracer(def, data, lab, loop, declared);
-  FittedModel model{{}, declared, fr.x, before, {}};
+  FittedModel model{{}, declared, fr.x, before, {}, std::move(visited)};
   std::vector<const EffectDef*> left;
   for (const EffectDef& e : def.effects) left.push_back(&e);
   std::vector<Round> rounds;

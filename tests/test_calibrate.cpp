@@ -702,6 +702,12 @@ TEST_CASE("a control made with the declared model itself is traced to none", "[c
   CHECK(c["trace"]["verdict"] == "none");
   CHECK(c["after"].is_null());  // nothing added: the errors after are those before
   CHECK(c["stress_ratio_rms"]["validate"]["after"] == c["stress_ratio_rms"]["validate"]["before"]);
+  // one 216-sphere packing does not pin the friction (CALIBRATION.md, session 38): the
+  // range within the noise says so, and the truth (0.45) is not told apart from the fit
+  const Json& g = c["declared"]["parameters"]["/material/friction"]["within_noise"];
+  INFO(g.dump());
+  CHECK((g["told_apart_below"].is_null() || g["told_apart_below"].get<double>() < 0.45));
+  CHECK((g["told_apart_above"].is_null() || g["told_apart_above"].get<double>() > 0.45));
 }
 
 TEST_CASE("a control on 1,000 spheres is traced to none and its friction fitted within 10 %", "[calibrate][hidden]") {
@@ -719,6 +725,15 @@ TEST_CASE("a control on 1,000 spheres is traced to none and its friction fitted 
   CHECK(std::abs(mu / 0.45 - 1) <= 0.10);
   // its uncertainty from the seeds' scatter covers the distance to the truth
   CHECK(std::abs(mu - 0.45) <= 2 * c["declared"]["parameters"]["/stages/2/friction"]["uncertainty"].get<double>());
+  // the fit's evaluations within the noise of the fitted point's features: the truth is
+  // not told apart, and the data tell apart evaluations farther off (a range that took
+  // every evaluation would say nothing)
+  const Json& g = c["declared"]["parameters"]["/stages/2/friction"]["within_noise"];
+  INFO(g.dump());
+  CHECK((g["told_apart_below"].is_null() || g["told_apart_below"].get<double>() < 0.45));
+  CHECK((g["told_apart_above"].is_null() || g["told_apart_above"].get<double>() > 0.45));
+  CHECK((g["low_bounded"].get<bool>() || g["high_bounded"].get<bool>()));
+  CHECK(g["evaluations"].get<int>() < g["of"].get<int>());
 }
 
 namespace {
