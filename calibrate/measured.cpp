@@ -92,6 +92,13 @@ struct Table {
   }
   Column required(const std::string& name) const {
     if (auto c = find(name)) return *c;
+    // a header read as one cell that holds the names: another separator than the format's
+    if (header.size() == 1)
+      for (const char* sep : {";", "\t"})
+        if (header[0].find(sep) != std::string::npos)
+          throw DataError(file, header_line, "no column " + name + ": the header is one cell separated by " +
+                                                 (sep[0] == ';' ? "semicolons" : "tabs") +
+                                                 "; the format is comma-separated (with a decimal point)");
     throw DataError(file, header_line, "no column " + name);
   }
   double number(const std::pair<long, std::vector<std::string>>& row, const Column& c) const {

@@ -220,6 +220,10 @@ TEST_CASE("bad measured files name the file and line", "[calibrate]") {
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,1,0,100,100\nA,0.5,0,100,120\n").find(c + ":3: eps_a_pct runs backwards") == 0);
   // rows in reverse order: half or more below an earlier strain
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nA,2,0,100,300\nA,1,0,100,200\nA,0,0,100,100\n").find(c + ":3: eps_a_pct runs backwards in test A over half") == 0);
+  // another separator than the format's: the header is read as one cell, and said so
+  CHECK(error_of("test_id;eps_a_pct;eps_v_pct;sigma_r_kPa;sigma_v_kPa\nA;0;0;100;100\n") ==
+        c + ":1: no column test_id: the header is one cell separated by semicolons; the format is comma-separated (with a decimal point)");
+  CHECK(error_of("test_id\teps_a_pct\teps_v_pct\tsigma_r_kPa\tsigma_v_kPa\nA\t0\t0\t100\t100\n").find(c + ":1: no column test_id: the header is one cell separated by tabs") == 0);
   CHECK(error_of("test_id,eps_a_pct,eps_v_pct,sigma_r_kPa,sigma_v_kPa\nB,0,0,100,100\n") ==
         (d / "p.csv").string() + ": test B (in " + c + ") has no programme row");
   // MPa and a true triaxial sigma_2 are read to Pa
