@@ -191,7 +191,7 @@ void write_calibration_report(const fs::path& dir, const Json& r, const Calibrat
       << num(r["stress_ratio_rms"][set]["after"]) << "</td></tr>\n";
   h << "</table>\n<h2>Fitted parameters</h2>\n<p>The uncertainty is one standard deviation from the features' "
        "slopes at the fitted point; the range is that of the fit's evaluations whose features are within two noise "
-       "units (chi2 + 4) of the fitted point's, open (&le;, &ge;) where no evaluation beyond it was told apart; the nearest evaluations told apart in brackets (the range's true ends lie between).</p>\n"
+       "units of the fitted point's (chi2 + 4, or more where chi2's own scatter over the seeds is larger), open (&le;, &ge;) where no evaluation beyond it was told apart; the nearest evaluations told apart in brackets (the range's true ends lie between).</p>\n"
        "<table><tr><th>declared</th><th>value</th><th>uncertainty</th><th>range within the noise</th></tr>\n";
   for (const auto& [k, v] : r["declared"]["parameters"].items())
     h << "<tr><td>" << html_escaped(k) << "</td><td>" << num(v["value"]) << "</td><td>" << num(v["uncertainty"]) << "</td><td>"
