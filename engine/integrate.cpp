@@ -174,6 +174,20 @@ void World::update_sub_positions() {
   }
 }
 
+// Adds body i's wall contacts to its sums, in their order (after its pair contacts).
+inline void World::gather_walls(size_t i, Vec3& f, Vec3& t, double& fric, double& damp, int& touching) const {
+  for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
+    const ContactLoad& c = wall_contacts.loads[k];
+    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
+    f += c.force;
+    t += (c.point - position[i]).cross(c.force);
+    if (rolling_) t += wall_contacts.couples[k];
+    fric += c.friction_work;
+    damp += c.damping_work;
+    ++touching;
+  }
+}
+
 // Sum of the contact forces and moments on body i, in the fixed order of its contact
 // index (sum onto clumps, seed 004 eq. 7-11); returns the body's share of this step's
 // slip and dashpot dissipation. A pair apart has zero force, couple and work: it adds
@@ -195,10 +209,46 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
   // pass (in the same order: the same sums), which then reads neither the apart ones
   // nor their flags; a body with more than the list holds takes the whole pass
   const bool rolling = rolling_;
+  const uint32_t e_begin = body_contact_start_[i];
+  if (!Select && e_end - e_begin <= 64) {
+    // the touching entries as the set bits of a mask formed without a branch, then summed
+    // in their order (the same sums as the skipping loop below): most of a clump's entries
+    // are apart, in no pattern a predictor learns, and a mispredicted skip per entry cost
+    // more than reading the flags twice
+    uint64_t mask = 0;
+    for (uint32_t e = e_begin; e < e_end; ++e) {
+      const uint32_t entry = body_contact_entry_[e];
+      __builtin_prefetch(&pairs.loads[entry >> 1]);
+      mask |= static_cast<uint64_t>(touched[entry >> 1]) << (e - e_begin);
+    }
+    for (uint64_t m = mask; m; m &= m - 1) {
+      const uint32_t entry = body_contact_entry_[e_begin + __builtin_ctzll(m)];
+      const ContactLoad& c = pairs.loads[entry >> 1];
+      const Vec3 fc = ((entry & 1u) ? 1.0 : -1.0) * c.force;
+      f += fc;
+      t += (c.point - p).cross(fc);
+      fric += 0.5 * c.friction_work;
+      damp += 0.5 * c.damping_work;
+      touching += c.force.squaredNorm() > 0;  // a touching pair may carry no force (tension cut-off)
+    }
+    if (rolling)
+      for (uint64_t m = mask; m; m &= m - 1) {
+        const uint32_t entry = body_contact_entry_[e_begin + __builtin_ctzll(m)];
+        t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
+      }
+    gather_walls(i, f, t, fric, damp, touching);
+    force[i] = f;
+    torque[i] = t;
+    friction_dissipated[i] += fric;
+    contact_count[i] = touching;
+    friction_work += fric;
+    damping_work += damp;
+    return;
+  }
   constexpr uint32_t kListed = 64;
   uint32_t listed_entry[kListed];
   uint32_t listed = 0;
-  for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
+  for (uint32_t e = e_begin; e < e_end; ++e) {
     // the loads of a body's side-B contacts lie far apart: ask for them ahead
     if (e + kGatherPrefetch < n_entries) __builtin_prefetch(&pairs.loads[body_contact_entry_[e + kGatherPrefetch] >> 1]);
     const uint32_t entry = body_contact_entry_[e];
@@ -224,16 +274,7 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
       const uint32_t entry = body_contact_entry_[e];
       if (touched[entry >> 1]) t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
     }
-  for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
-    const ContactLoad& c = wall_contacts.loads[k];
-    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
-    f += c.force;
-    t += (c.point - position[i]).cross(c.force);
-    if (rolling_) t += wall_contacts.couples[k];
-    fric += c.friction_work;
-    damp += c.damping_work;
-    ++touching;
-  }
+  gather_walls(i, f, t, fric, damp, touching);
   force[i] = f;
   torque[i] = t;
   friction_dissipated[i] += fric;
