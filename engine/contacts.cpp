@@ -172,32 +172,42 @@ void World::compute_contact_forces() {
             worst = std::max(worst, g[l].overlap / std::min(sub_radius[c.sub_a], sub_radius[c.sub_b]));
           }
         };
-        size_t pending_k[2];
-        Vec3 pending_d[2];
-        double pending_dist2[2];
-        int pending = 0;
+        // the chunk's touching candidates listed first, in their order, without a branch
+        // on whether they touch (a third of a clump packing's candidates do, in no pattern
+        // a predictor learns: a mispredicted skip per candidate cost more than the list),
+        // then their law two at a time
+        size_t list_k[kPairChunk];
+        Vec3 list_d[kPairChunk];
+        double list_dist2[kPairChunk];
+        size_t listed = 0;
         const size_t begin = chunk * kPairChunk, end = std::min(np, begin + kPairChunk);
         for (size_t k = begin; k < end; ++k) {
           const uint32_t a = subs[k][0], b = subs[k][1];
           const Vec3 d = sub_position[b] - sub_position[a];
           const double sum = sub_radius[a] + sub_radius[b];
           const double dist2 = d.squaredNorm();
-          if (dist2 >= sum * sum) {
-            if (touched[k]) separate(pairs[k], pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr);
-            touched[k] = 0;
-            continue;
+          const bool touch = !(dist2 >= sum * sum);
+          // a pair that met or parted this step (rare: the branch is mostly right); the flag
+          // is stored only then, so that its cache line stays clean in the other core's
+          // cache, which reads it in the gather
+          if (touched[k] != touch) {
+            if (!touch) separate(pairs[k], pairs.loads[k], rolling_ ? &pairs.couples[k] : nullptr);
+            touched[k] = touch;
           }
-          touched[k] = 1;
-          pending_k[pending] = k, pending_d[pending] = d, pending_dist2[pending] = dist2;
-          if (++pending == 2) {
-            touch_lanes.template operator()<2>(pending_k, pending_d, pending_dist2);
-            pending = 0;
-          }
+          list_k[listed] = k, list_d[listed] = d, list_dist2[listed] = dist2;
+          listed += touch;
         }
-        if (pending == 1) {
-          const size_t k1[1] = {pending_k[0]};
-          const Vec3 d1[1] = {pending_d[0]};
-          const double dist2_1[1] = {pending_dist2[0]};
+        size_t j = 0;
+        for (; j + 2 <= listed; j += 2) {
+          const size_t k2[2] = {list_k[j], list_k[j + 1]};
+          const Vec3 d2[2] = {list_d[j], list_d[j + 1]};
+          const double dist2_2[2] = {list_dist2[j], list_dist2[j + 1]};
+          touch_lanes.template operator()<2>(k2, d2, dist2_2);
+        }
+        if (j < listed) {
+          const size_t k1[1] = {list_k[j]};
+          const Vec3 d1[1] = {list_d[j]};
+          const double dist2_1[1] = {list_dist2[j]};
           touch_lanes.template operator()<1>(k1, d1, dist2_1);
         }
       }
