@@ -35,12 +35,6 @@ struct IntegrationWork {
   }
 };
 
-// Entries ahead of the force gather whose contact loads are prefetched.
-constexpr uint32_t kGatherPrefetch = 24;
-
-// The load of a pair apart: no force, no work (its point is never weighted by a force).
-const ContactLoad kApartLoad{Vec3::Zero(), Vec3::Zero(), 0.0f, 0.0f};
-
 // sin(x) / x and cos x as Taylor series in x2 = x^2, to x^6 and x^8: for |x| < 1e-2 the
 // truncation is below 1e-21, under double rounding. By multiplications: a division
 // costs as much as the rest of the polynomial.
@@ -174,55 +168,38 @@ void World::update_sub_positions() {
   }
 }
 
-// Adds body i's wall contacts to its sums, in their order (after its pair contacts).
-inline void World::gather_walls(size_t i, Vec3& f, Vec3& t, double& fric, double& damp, int& touching) const {
-  for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
-    const ContactLoad& c = wall_contacts.loads[k];
-    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
-    f += c.force;
-    t += (c.point - position[i]).cross(c.force);
-    if (rolling_) t += wall_contacts.couples[k];
-    fric += c.friction_work;
-    damp += c.damping_work;
-    ++touching;
-  }
-}
-
 // Sum of the contact forces and moments on body i, in the fixed order of its contact
-// index (sum onto clumps, seed 004 eq. 7-11); returns the body's share of this step's
-// slip and dashpot dissipation. A pair apart has zero force, couple and work: it adds
-// exact zeros to sums that start at +0, so it is left out (the same bits). How, is
-// `Select`: true, a zero load stands in for it, chosen without a branch (spheres: half
-// their candidates touch, and a mispredicted skip per apart pair cost more than the
-// sums); false, it is skipped by a branch (clumps: most sub-sphere candidates are apart,
-// the branch is mostly right and the zero load's dependent read cost more).
-template <bool Select>
+// index (sum onto clumps, seed 004 eq. 7-11); adds the body's share of this step's slip
+// and dashpot dissipation. A pair apart has zero force, couple and work: it adds exact
+// zeros to sums that start at +0, so it is left out (the same bits). Which entries touch
+// is read first, without a branch, into a mask of up to 64 entries, whose set bits are
+// then summed in order: whether a candidate touches follows no pattern the branch
+// predictor learns (a third of a clump's sub-sphere candidates touch, half of a
+// sphere's), and a mispredicted skip per entry, or a zero load chosen in its place, cost
+// more than reading the flags twice (bench_cases a and b).
 inline void World::gather_body(size_t i, double& friction_work, double& damping_work) {
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
   double fric = 0, damp = 0;
   int touching = 0;
   const Vec3 p = position[i];
-  const uint32_t e_end = body_contact_start_[i + 1];
-  const uint32_t n_entries = static_cast<uint32_t>(body_contact_entry_.size());
+  const uint32_t* const entries = body_contact_entry_.data();
   const uint8_t* const touched = pair_touching_.data();
-  // with rolling resistance, the touching entries are listed on the way for the couples'
-  // pass (in the same order: the same sums), which then reads neither the apart ones
-  // nor their flags; a body with more than the list holds takes the whole pass
-  const bool rolling = rolling_;
-  const uint32_t e_begin = body_contact_start_[i];
-  if (!Select && e_end - e_begin <= 64) {
-    // the touching entries as the set bits of a mask formed without a branch, then summed
-    // in their order (the same sums as the skipping loop below): most of a clump's entries
-    // are apart, in no pattern a predictor learns, and a mispredicted skip per entry cost
-    // more than reading the flags twice
+  const uint32_t e_begin = body_contact_start_[i], e_end = body_contact_start_[i + 1];
+  // the touching ones of the entries [e, e + 64) as a mask's bits; with `prefetch`, their
+  // loads asked for on the way (a body's side-B contacts lie far apart)
+  auto touching_mask = [&](uint32_t e, bool prefetch) {
+    const uint32_t stop = std::min(e_end, e + 64);
     uint64_t mask = 0;
-    for (uint32_t e = e_begin; e < e_end; ++e) {
-      const uint32_t entry = body_contact_entry_[e];
-      __builtin_prefetch(&pairs.loads[entry >> 1]);
-      mask |= static_cast<uint64_t>(touched[entry >> 1]) << (e - e_begin);
+    for (uint32_t k = e; k < stop; ++k) {
+      const uint32_t pair = entries[k] >> 1;
+      if (prefetch) __builtin_prefetch(&pairs.loads[pair]);
+      mask |= static_cast<uint64_t>(touched[pair]) << (k - e);
     }
-    for (uint64_t m = mask; m; m &= m - 1) {
-      const uint32_t entry = body_contact_entry_[e_begin + __builtin_ctzll(m)];
+    return mask;
+  };
+  for (uint32_t e = e_begin; e < e_end; e += 64)
+    for (uint64_t m = touching_mask(e, true); m; m &= m - 1) {
+      const uint32_t entry = entries[e + __builtin_ctzll(m)];
       const ContactLoad& c = pairs.loads[entry >> 1];
       const Vec3 fc = ((entry & 1u) ? 1.0 : -1.0) * c.force;
       f += fc;
@@ -231,50 +208,22 @@ inline void World::gather_body(size_t i, double& friction_work, double& damping_
       damp += 0.5 * c.damping_work;
       touching += c.force.squaredNorm() > 0;  // a touching pair may carry no force (tension cut-off)
     }
-    if (rolling)
-      for (uint64_t m = mask; m; m &= m - 1) {
-        const uint32_t entry = body_contact_entry_[e_begin + __builtin_ctzll(m)];
+  if (rolling_)  // the couples after the forces, in the same order
+    for (uint32_t e = e_begin; e < e_end; e += 64)
+      for (uint64_t m = touching_mask(e, false); m; m &= m - 1) {
+        const uint32_t entry = entries[e + __builtin_ctzll(m)];
         t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
       }
-    gather_walls(i, f, t, fric, damp, touching);
-    force[i] = f;
-    torque[i] = t;
-    friction_dissipated[i] += fric;
-    contact_count[i] = touching;
-    friction_work += fric;
-    damping_work += damp;
-    return;
+  for (uint32_t k = body_wall_start_[i]; k < body_wall_start_[i + 1]; ++k) {
+    const ContactLoad& c = wall_contacts.loads[k];
+    if (c.force.x() == 0 && c.force.y() == 0 && c.force.z() == 0) continue;
+    f += c.force;
+    t += (c.point - p).cross(c.force);
+    if (rolling_) t += wall_contacts.couples[k];
+    fric += c.friction_work;
+    damp += c.damping_work;
+    ++touching;
   }
-  constexpr uint32_t kListed = 64;
-  uint32_t listed_entry[kListed];
-  uint32_t listed = 0;
-  for (uint32_t e = e_begin; e < e_end; ++e) {
-    // the loads of a body's side-B contacts lie far apart: ask for them ahead
-    if (e + kGatherPrefetch < n_entries) __builtin_prefetch(&pairs.loads[body_contact_entry_[e + kGatherPrefetch] >> 1]);
-    const uint32_t entry = body_contact_entry_[e];
-    if constexpr (!Select)
-      if (!touched[entry >> 1]) continue;
-    const ContactLoad* const choice[2] = {&kApartLoad, &pairs.loads[entry >> 1]};
-    const ContactLoad& c = Select ? *choice[touched[entry >> 1]] : pairs.loads[entry >> 1];
-    const Vec3 fc = ((entry & 1u) ? 1.0 : -1.0) * c.force;
-    f += fc;
-    t += (c.point - p).cross(fc);
-    fric += 0.5 * c.friction_work;
-    damp += 0.5 * c.damping_work;
-    touching += c.force.squaredNorm() > 0;  // a touching pair may carry no force (tension cut-off)
-    if (rolling && touched[entry >> 1]) listed_entry[listed < kListed ? listed : kListed - 1] = entry, ++listed;
-  }
-  if (rolling && listed <= kListed)
-    for (uint32_t j = 0; j < listed; ++j) {
-      const uint32_t entry = listed_entry[j];
-      t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
-    }
-  else if (rolling)
-    for (uint32_t e = body_contact_start_[i]; e < e_end; ++e) {
-      const uint32_t entry = body_contact_entry_[e];
-      if (touched[entry >> 1]) t += ((entry & 1u) ? 1.0 : -1.0) * pairs.couples[entry >> 1];
-    }
-  gather_walls(i, f, t, fric, damp, touching);
   force[i] = f;
   torque[i] = t;
   friction_dissipated[i] += fric;
@@ -331,7 +280,7 @@ void World::move_bodies() {
       Quat q[L];
       for (int l = 0; l < L; ++l) {
         const size_t b = i + l;
-        gather_body<Sphere>(b, work.friction, work.contact_damping);
+        gather_body(b, work.friction, work.contact_damping);
         const double m = mass[b];
         v_old[l] = velocity[b];
         w_old[l] = ang_velocity[b];

@@ -318,9 +318,7 @@ class World {
 
   // Material pairs (a <= b) that can touch: a body material with a body or wall material.
   std::vector<std::pair<size_t, size_t>> meeting_materials() const;
-  template <bool Select>
   void gather_body(size_t i, double& friction_work, double& damping_work);
-  void gather_walls(size_t i, Vec3& f, Vec3& t, double& fric, double& damp, int& touching) const;
   void update_sub_positions();
   void check_health() const;
   void rebuild_list(ContactList& list, const std::vector<std::vector<uint64_t>>& keys, bool wall);
