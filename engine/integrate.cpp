@@ -21,7 +21,10 @@ struct IntegrationWork {
   double friction = 0, contact_damping = 0;  // contact dissipation gathered this step
   double max_displacement = 0;          // largest sub-sphere displacement since the rebuild
   double max_centroid_sq = 0;           // of the bodies of reach 0: the largest squared one
-  bool finite = true;
+  // 0 times the sum of the new positions and velocities: +0 while every one is finite,
+  // NaN once any is not (or a sum overflows: then the search below finds no body and the
+  // run goes on), formed without a compare per component
+  double finite_probe = 0;
   IntegrationWork& operator+=(const IntegrationWork& o) {
     damping += o.damping;
     gravity += o.gravity;
@@ -30,7 +33,7 @@ struct IntegrationWork {
     contact_damping += o.contact_damping;
     max_displacement = std::max(max_displacement, o.max_displacement);
     max_centroid_sq = std::max(max_centroid_sq, o.max_centroid_sq);
-    finite = finite && o.finite;
+    finite_probe += o.finite_probe;
     return *this;
   }
 };
@@ -353,7 +356,7 @@ void World::move_bodies() {
           work.max_displacement = std::max(work.max_displacement, (position[b] - ref_position_[b]).norm() +
                                                                       body_reach_[b] * turn_since_rebuild_[b]);
         }
-        work.finite = work.finite && position[b].allFinite() && v_new[l].allFinite() && w_new[l].allFinite();
+        work.finite_probe += 0 * (position[b].sum() + v_new[l].sum() + w_new[l].sum());
 
         const uint32_t s0 = first_sub[b];
         const uint32_t s1 = static_cast<int>(b) + 1 < n ? first_sub[b + 1] : static_cast<uint32_t>(sub_position.size());
@@ -390,7 +393,7 @@ void World::move_bodies() {
   energy.contact_damping += total.contact_damping;
   max_displacement_ = std::max(total.max_displacement, std::sqrt(total.max_centroid_sq));
   for (Wall& w : walls) w.position += w.velocity * dt;
-  if (!total.finite) {
+  if (!(total.finite_probe == 0)) {
     for (int i = 0; i < n; ++i)
       if (!position[i].allFinite() || !velocity[i].allFinite() || !ang_velocity[i].allFinite()) {
         std::ostringstream msg;

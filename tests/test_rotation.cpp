@@ -105,3 +105,36 @@ TEST_CASE("a free sphere's orientation turns at omega exactly, slow or fast, and
     CHECK(worst_norm < 1e-14);
   }
 }
+
+TEST_CASE("a body's state turned non-finite stops the step with its index; a huge finite one does not", "[rotation]") {
+  // The motion phase tests finiteness by one sum per block (0 times the states' sum); a
+  // NaN or an infinity anywhere must stop the run naming the body, and a state whose
+  // sum overflows while every component is finite must not.
+  auto world = [](int bodies) {
+    auto w = std::make_unique<World>();
+    Material m;
+    const int mat = w->add_material(m);
+    const int ball = w->add_template(make_clump_template("ball", {{Vec3::Zero(), 1e-3}}));
+    for (int i = 0; i < bodies; ++i) w->add_body(ball, mat, Vec3(0.01 * i, 0, 0), Quat::Identity(), Vec3::Zero(), Vec3::Zero());
+    w->settings.dt = 1e-6;
+    w->finalize();
+    return w;
+  };
+  for (const double bad : {NAN, INFINITY, -INFINITY}) {
+    auto w = world(70);  // two reduction blocks: the bad body in the second
+    w->step();
+    w->velocity[66].y() = bad;
+    try {
+      w->step();
+      FAIL("no stop for a velocity of " << bad);
+    } catch (const InstabilityError& e) {
+      CHECK(std::string(e.what()).find("body 66 has a non-finite state") != std::string::npos);
+    }
+  }
+  auto w = world(3);
+  w->step();
+  w->velocity[1] = Vec3(1.5e308, 1.5e308, 0);  // finite, but its sum overflows
+  w->settings.dt = 1e-300;                       // so that the position stays finite
+  CHECK_NOTHROW(w->step());
+  CHECK(w->velocity[1].allFinite());
+}
