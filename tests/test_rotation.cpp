@@ -106,7 +106,7 @@ TEST_CASE("a free sphere's orientation turns at omega exactly, slow or fast, and
   }
 }
 
-TEST_CASE("a body's state turned non-finite stops the step with its index; a huge finite one does not", "[rotation]") {
+TEST_CASE("a body turned non-finite stops the step naming it, and a huge finite state does not", "[rotation]") {
   // The motion phase tests finiteness by one sum per block (0 times the states' sum); a
   // NaN or an infinity anywhere must stop the run naming the body, and a state whose
   // sum overflows while every component is finite must not.
