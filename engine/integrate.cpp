@@ -179,7 +179,7 @@ void World::update_sub_positions() {
 // then summed in order: whether a candidate touches follows no pattern the branch
 // predictor learns (a third of a clump's sub-sphere candidates touch, half of a
 // sphere's), and a mispredicted skip per entry, or a zero load chosen in its place, cost
-// more than reading the flags twice (bench_cases a and b).
+// more than reading the entries twice (bench_cases a and b).
 inline void World::gather_body(size_t i, double& friction_work, double& damping_work) {
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
   double fric = 0, damp = 0;
